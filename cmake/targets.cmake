@@ -80,6 +80,7 @@ function(twv_tool name)
 endfunction()
 
 twv_tool(edge_image      DEPS twv_edges twv_config)
+twv_tool(dump_config     DEPS twv_config)
 twv_tool(synth_walk      DEPS twv_synth yaml-cpp ${catkin_LIBRARIES})
 twv_tool(evaluate        DEPS twv_eval yaml-cpp)
 twv_tool(process_dataset DEPS twv_pipeline twv_config twv_dataset)
