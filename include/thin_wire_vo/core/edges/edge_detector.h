@@ -1,8 +1,16 @@
 // Edge extraction stage: DoG zero crossings with subpixel positions, automatic threshold,
 // tangent-direction linking, small-component filtering and the 2D wire-candidate label.
+//
+// Output layout (EdgeMap): kept points first, grouped by chain — the points of chain c are
+// stored contiguously in link order, ids chains[c].first .. chains[c].first+num_points-1
+// (for a closed chain, the last one links back to the first). Filtered points follow
+// (filtered=true, chain=-1, prev=next=-1, not in EdgeMap::index). A kept point without
+// links is a chain of one point (only possible when min_chain_length <= 1).
 #pragma once
 
+#include <cstdint>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "thin_wire_vo/core/common/edge_map.h"
 
@@ -47,19 +55,24 @@ struct EdgeParams {
 };
 
 struct EdgeStats {
-  int raw_points = 0;       // before filtering
+  int candidates = 0;       // zero crossings passing the slope test above the histogram floor
+  int raw_points = 0;       // above the threshold, before filtering (what the controller holds)
+  int target_points = 0;    // controller target for this image size
   int kept_points = 0;      // after small-component filtering
   int chains = 0;
+  int wire_candidate_chains = 0;
   int wire_candidate_points = 0;
   double threshold = 0.0;   // grey/px, threshold used on this frame
-  double dog_ms = 0, detect_ms = 0, link_ms = 0, label_ms = 0;  // ms
+  double next_threshold = 0.0;  // grey/px, threshold chosen for the next frame
+  double dog_ms = 0, detect_ms = 0, link_ms = 0, label_ms = 0, total_ms = 0;  // ms
 };
 
 class EdgeDetector {
  public:
   explicit EdgeDetector(const EdgeParams& params = EdgeParams());
 
-  // gray: CV_8UC1 of any size. Fills `out` (buffers reused: no heap allocation in steady
+  // gray: CV_8UC1 of any size (an empty image gives an empty map; another type throws
+  // std::invalid_argument). Fills `out` (buffers reused: no heap allocation in steady
   // state for a constant image size). Thread-compatible, not thread-safe.
   void detect(const cv::Mat& gray, EdgeMap& out);
 
@@ -69,12 +82,38 @@ class EdgeDetector {
   const EdgeParams& params() const { return params_; }
 
  private:
+  struct Candidate {
+    float x, y;      // subpixel position, px
+    float gx, gy;    // gradient, grey/px
+    float norm;      // grey/px
+    float dog;       // DoG at the pixel centre
+    int pix;         // linear pixel index
+  };
+
+  void smooth(const cv::Mat& gray);
+  void findZeroCrossings(int width, int height);
+  void updateController();
+  void link(int width);
+  void buildChainsAndFilter(EdgeMap& out);
+  void labelWires(EdgeMap& out);
+
   EdgeParams params_;
   EdgeStats stats_;
   double threshold_;
+  float hist_lo_ = 0.f, hist_log_scale_ = 0.f;  // controller histogram mapping
+
   // Work buffers, reused across frames.
-  cv::Mat f32_, g0_, g1_, dog_, gx_, gy_;
-  std::vector<int> scratch_;
+  cv::Mat f32_, g0_, g1_, dog_;
+  std::vector<Candidate> raw_;     // points above threshold, raster order
+  std::vector<int> raw_index_;     // width*height, raw id or -1 (only raw pixels are set)
+  std::vector<int> fwd_, bwd_;     // link search results per raw point
+  std::vector<int> next_, prev_;   // mutual links per raw point
+  std::vector<int> chain_of_;      // chain per raw point during traversal
+  std::vector<int> order_;         // raw ids in output order
+  std::vector<int> new_id_;        // raw id -> output id
+  std::vector<uint32_t> hist_;     // gradient-norm histogram of candidates (log bins)
+  std::vector<float> theta_;       // per output point normal angle (labelling)
+  std::vector<uint8_t> partner_;   // per output point: has an opposite-polarity partner
 };
 
 }  // namespace twv

@@ -1,0 +1,449 @@
+// Edge extraction after REBVO (Tarrio & Pedre 2015) and the thesis' linking / filtering
+// steps, written from their descriptions.
+#include "thin_wire_vo/core/edges/edge_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "thin_wire_vo/core/common/timing.h"
+
+namespace twv {
+namespace {
+
+constexpr double kRefArea = 752.0 * 480.0;  // px^2, image area target_points refers to
+constexpr int kHistBins = 256;
+// The controller histogram spans [threshold / kHistSpan, threshold * kHistSpan]: one frame
+// can see the exact threshold for brightness changes up to that factor.
+constexpr float kHistSpan = 4.f;
+
+inline int roundToInt(float v) { return static_cast<int>(std::floor(v + 0.5f)); }
+
+// Wraps an angle difference to [-pi, pi).
+inline float wrapPi(float a) {
+  constexpr float kPi = 3.14159265f;
+  while (a >= kPi) a -= 2.f * kPi;
+  while (a < -kPi) a += 2.f * kPi;
+  return a;
+}
+
+}  // namespace
+
+EdgeDetector::EdgeDetector(const EdgeParams& params)
+    : params_(params), threshold_(params.initial_threshold) {
+  hist_.assign(kHistBins, 0);
+}
+
+void EdgeDetector::smooth(const cv::Mat& gray) {
+  gray.convertTo(f32_, CV_32F);
+  cv::GaussianBlur(f32_, g0_, cv::Size(0, 0), params_.sigma0, params_.sigma0,
+                   cv::BORDER_REPLICATE);
+  cv::GaussianBlur(f32_, g1_, cv::Size(0, 0), params_.sigma1, params_.sigma1,
+                   cv::BORDER_REPLICATE);
+  cv::subtract(g0_, g1_, dog_);
+}
+
+// Root in [0, 1] of the cubic through (-1, q0), (0, q1), (1, q2), (2, q3), given q1 < 0 < q2.
+// The DoG across an edge is odd about its zero crossing but far from linear over +-1 px,
+// so a linear (or plane) fit is biased by up to ~0.08 px; the cubic is not. Safeguarded
+// Newton: steps leaving the bracket fall back to bisection. Also returns the slope there.
+static inline float cubicRoot(float q0, float q1, float q2, float q3, float* slope) {
+  const float c0 = q1;
+  const float c1 = -q0 * (1.f / 3.f) - 0.5f * q1 + q2 - q3 * (1.f / 6.f);
+  const float c2 = 0.5f * (q0 + q2) - q1;
+  const float c3 = (q3 - q0) * (1.f / 6.f) + 0.5f * (q1 - q2);
+  float lo = 0.f, hi = 1.f;
+  float t = q1 / (q1 - q2);
+  float d = q2 - q1;
+  for (int it = 0; it < 4; ++it) {
+    const float f = c0 + t * (c1 + t * (c2 + t * c3));
+    d = c1 + t * (2.f * c2 + 3.f * t * c3);
+    if (f < 0.f) lo = t; else hi = t;
+    float tn = d > 0.f ? t - f / d : 0.5f * (lo + hi);
+    if (!(tn >= lo && tn <= hi)) tn = 0.5f * (lo + hi);
+    t = tn;
+  }
+  *slope = c1 + t * (2.f * c2 + 3.f * t * c3);
+  return t;
+}
+
+// Scans the DoG for zero crossings. Per pixel: central-difference gradient of the fine
+// image; along the image axis closest to the gradient, the DoG (signed so that it rises
+// along the gradient) must change sign next to the pixel; the crossing is located with a
+// cubic through the 4 samples around it and must lie within half a pixel of the centre
+// (one point per row or column crossed: thinning). The DoG slope across the edge at the
+// crossing must be at least dog_slope_ratio * |grad| (a true step, not a flat or inverted
+// crossing). Subpixel position = the crossing projected on the gradient line through the
+// pixel centre. Candidates above the histogram floor feed the controller; those above the
+// threshold become points.
+void EdgeDetector::findZeroCrossings(int width, int height) {
+  raw_.clear();
+  std::fill(hist_.begin(), hist_.end(), 0u);
+  const float th = static_cast<float>(threshold_);
+  hist_lo_ = std::max(static_cast<float>(params_.min_threshold), th / kHistSpan);
+  const float hist_hi = std::max(hist_lo_ * 1.01f, th * kHistSpan);
+  hist_log_scale_ = kHistBins / std::log(hist_hi / hist_lo_);
+  const float lo2 = hist_lo_ * hist_lo_;
+  const float th2 = th * th;
+  const float slope_ratio = static_cast<float>(params_.dog_slope_ratio);
+  const int stride = static_cast<int>(dog_.step1());
+  int candidates = 0;
+  for (int y = 2; y + 2 < height; ++y) {
+    const float* gm = g0_.ptr<float>(y - 1);
+    const float* g = g0_.ptr<float>(y);
+    const float* gp = g0_.ptr<float>(y + 1);
+    const float* d = dog_.ptr<float>(y);
+    for (int x = 2; x + 2 < width; ++x) {
+      const float gx = 0.5f * (g[x + 1] - g[x - 1]);
+      const float gy = 0.5f * (gp[x] - gm[x]);
+      const float n2 = gx * gx + gy * gy;
+      if (n2 < lo2) continue;
+      const bool along_x = std::abs(gx) >= std::abs(gy);
+      const float g_axis = along_x ? gx : gy;
+      const int step = along_x ? 1 : stride;
+      const float sgn = g_axis > 0.f ? 1.f : -1.f;
+      const float* c = d + x;
+      const float f0 = sgn * c[0];
+      float t, slope_axis;
+      if (f0 < 0.f) {
+        const float fp = sgn * c[step];
+        if (fp <= 0.f) continue;
+        t = cubicRoot(sgn * c[-step], f0, fp, sgn * c[2 * step], &slope_axis);
+        if (t > 0.5f) continue;
+      } else {
+        const float fm = sgn * c[-step];
+        if (fm >= 0.f) continue;
+        t = cubicRoot(sgn * c[-2 * step], fm, f0, sgn * c[step], &slope_axis) - 1.f;
+        if (t <= -0.5f) continue;
+      }
+      const float norm = std::sqrt(n2);
+      const float inv = 1.f / norm;
+      const float nx = gx * inv, ny = gy * inv;
+      const float cos_axis = std::abs(along_x ? nx : ny);
+      // Slope along the axis = slope across the edge * cos(angle to the axis).
+      if (slope_axis <= slope_ratio * norm * cos_axis) continue;
+      ++candidates;
+      const int bin = static_cast<int>(std::log(norm / hist_lo_) * hist_log_scale_);
+      ++hist_[std::min(std::max(bin, 0), kHistBins - 1)];
+      if (n2 < th2) continue;
+      // Crossing at distance t along the axis; its distance along the gradient is t*cos.
+      const float dist = sgn * t * cos_axis;
+      raw_.push_back(
+          Candidate{x + dist * nx, y + dist * ny, gx, gy, norm, c[0], y * width + x});
+    }
+  }
+  stats_.candidates = candidates;
+}
+
+// Picks the threshold that would have given the target count on this frame (from the
+// histogram of candidate gradient norms) and moves the threshold a fraction of the way
+// there in log space. If the target lies outside the histogram span, the step is bounded
+// by the span, so a big change converges geometrically.
+void EdgeDetector::updateController() {
+  const int target = stats_.target_points;
+  double wanted = hist_lo_;
+  if (target > 0) {
+    uint32_t acc = 0;
+    int bin = kHistBins - 1;
+    for (; bin >= 0; --bin) {
+      acc += hist_[bin];
+      if (acc >= static_cast<uint32_t>(target)) break;
+    }
+    if (bin >= 0) {
+      // Interpolate inside the bin (log scale) for a smooth response.
+      const double over = acc - target;
+      const double frac = hist_[bin] > 0 ? over / hist_[bin] : 0.0;
+      wanted = hist_lo_ * std::exp((bin + frac) / hist_log_scale_);
+    }
+  }
+  const double gain = std::min(std::max(params_.controller_gain, 0.0), 1.0);
+  double next = std::exp(std::log(threshold_) + gain * (std::log(wanted) - std::log(threshold_)));
+  next = std::min(std::max(next, params_.min_threshold), params_.max_threshold);
+  if (!std::isfinite(next)) next = params_.initial_threshold;
+  threshold_ = next;
+  stats_.next_threshold = next;
+}
+
+// Searches along the edge tangent (+t forward, -t backward, t = gradient rotated by +90
+// deg) for the nearest point whose gradient direction agrees with this one's: first the 8
+// neighbouring pixels (the usual case, robust to where the subpixel positions sit), then,
+// across gaps, steps k = 2..max_link_distance along the tangent, examining the pixel on
+// the tangent and its two neighbours across the edge. A candidate must lie ahead (or
+// behind) and within 1 px of the tangent line.
+void EdgeDetector::link(int width) {
+  const int n = static_cast<int>(raw_.size());
+  fwd_.assign(n, -1);
+  bwd_.assign(n, -1);
+  next_.assign(n, -1);
+  prev_.assign(n, -1);
+  const int height = static_cast<int>(raw_index_.size()) / std::max(width, 1);
+  const float cos_max = static_cast<float>(std::cos(params_.link_max_angle_deg * M_PI / 180.0));
+  const int max_k = std::max(1, static_cast<int>(std::floor(params_.max_link_distance + 1e-6)));
+  constexpr float kMaxPerp = 1.0f;  // px, distance of a link target from the tangent line
+  for (int i = 0; i < n; ++i) {
+    const Candidate& p = raw_[i];
+    const float nx = p.gx / p.norm, ny = p.gy / p.norm;
+    const float tx = -ny, ty = nx;
+    const int px = p.pix % width, py = p.pix / width;
+    // Returns along-tangent distance if j is an acceptable link target, else 0.
+    auto accept = [&](int j, float* perp_out) -> float {
+      const Candidate& q = raw_[j];
+      if ((p.gx * q.gx + p.gy * q.gy) < cos_max * p.norm * q.norm) return 0.f;
+      const float dx = q.x - p.x, dy = q.y - p.y;
+      const float perp = std::abs(dx * nx + dy * ny);
+      if (perp > kMaxPerp) return 0.f;
+      *perp_out = perp;
+      return dx * tx + dy * ty;
+    };
+    float best_f = 1e9f, best_b = 1e9f;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int qy = py + dy;
+      if (qy < 0 || qy >= height) continue;
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int qx = px + dx;
+        if ((dx == 0 && dy == 0) || qx < 0 || qx >= width) continue;
+        const int j = raw_index_[qy * width + qx];
+        if (j < 0) continue;
+        float perp = 0.f;
+        const float along = accept(j, &perp);
+        const float score = along * along + perp * perp;
+        if (along > 0.f && score < best_f) {
+          best_f = score;
+          fwd_[i] = j;
+        } else if (along < 0.f && score < best_b) {
+          best_b = score;
+          bwd_[i] = j;
+        }
+      }
+    }
+    for (int dir = 0; dir < 2; ++dir) {
+      int& best = dir == 0 ? fwd_[i] : bwd_[i];
+      if (best >= 0) continue;
+      const float s = dir == 0 ? 1.f : -1.f;
+      for (int k = 2; k <= max_k && best < 0; ++k) {
+        float best_score = 1e9f;
+        for (int off = -1; off <= 1; ++off) {
+          const int qx = roundToInt(p.x + s * k * tx + off * nx);
+          const int qy = roundToInt(p.y + s * k * ty + off * ny);
+          if (qx < 0 || qy < 0 || qx >= width || qy >= height) continue;
+          const int j = raw_index_[qy * width + qx];
+          if (j < 0 || j == i) continue;
+          float perp = 0.f;
+          const float along = s * accept(j, &perp);
+          if (along <= 0.f) continue;
+          const float score = along * along + perp * perp;
+          if (score < best_score) {
+            best_score = score;
+            best = j;
+          }
+        }
+      }
+    }
+  }
+  // Mutual links first, then one-sided ones where both ends are still free, so that
+  // a.next == b always implies b.prev == a.
+  for (int i = 0; i < n; ++i) {
+    const int j = fwd_[i];
+    if (j >= 0 && bwd_[j] == i) {
+      next_[i] = j;
+      prev_[j] = i;
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const int j = fwd_[i];
+    if (j >= 0 && next_[i] < 0 && prev_[j] < 0) {
+      next_[i] = j;
+      prev_[j] = i;
+    }
+    const int k = bwd_[i];
+    if (k >= 0 && prev_[i] < 0 && next_[k] < 0) {
+      prev_[i] = k;
+      next_[k] = i;
+    }
+  }
+}
+
+// Walks the links into chains, drops chains shorter than min_chain_length and writes the
+// output map: kept points grouped by chain in link order, filtered points after them.
+void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
+  const int n = static_cast<int>(raw_.size());
+  chain_of_.assign(n, -1);
+  order_.clear();
+  new_id_.assign(n, -1);
+  out.points.clear();
+  out.chains.clear();
+  const int min_len = std::max(params_.min_chain_length, 1);
+
+  auto emit_chain = [&](int start, bool closed) {
+    // Count first (cheap), then either keep or mark as filtered.
+    int count = 0;
+    int cur = start;
+    do {
+      chain_of_[cur] = 1;
+      ++count;
+      cur = next_[cur];
+    } while (cur >= 0 && cur != start);
+    if (count < min_len) return;
+    EdgeChain ch;
+    ch.id = static_cast<int>(out.chains.size());
+    ch.first = static_cast<int>(out.points.size());
+    ch.num_points = count;
+    ch.closed = closed;
+    float len = 0.f;
+    cur = start;
+    int prev_out = -1;
+    do {
+      const Candidate& c = raw_[cur];
+      const int id = static_cast<int>(out.points.size());
+      new_id_[cur] = id;
+      EdgePoint p;
+      p.pos_px = Eigen::Vector2f(c.x, c.y);
+      p.pos_undist_px = p.pos_px;
+      p.grad = Eigen::Vector2f(c.gx, c.gy);
+      p.grad_norm = c.norm;
+      p.dog = c.dog;
+      p.prev = prev_out;
+      p.chain = ch.id;
+      if (prev_out >= 0) {
+        out.points[prev_out].next = id;
+        len += (p.pos_px - out.points[prev_out].pos_px).norm();
+      }
+      out.points.push_back(p);
+      prev_out = id;
+      cur = next_[cur];
+    } while (cur >= 0 && cur != start);
+    if (closed && count > 1) {
+      out.points[prev_out].next = ch.first;
+      out.points[ch.first].prev = prev_out;
+      len += (out.points[prev_out].pos_px - out.points[ch.first].pos_px).norm();
+    }
+    ch.length_px = len;
+    out.chains.push_back(ch);
+  };
+
+  for (int i = 0; i < n; ++i)
+    if (prev_[i] < 0) emit_chain(i, false);
+  for (int i = 0; i < n; ++i)  // what is left are pure loops
+    if (chain_of_[i] < 0) emit_chain(i, true);
+
+  const int kept = static_cast<int>(out.points.size());
+  for (int i = 0; i < n; ++i) {
+    if (new_id_[i] >= 0) continue;
+    const Candidate& c = raw_[i];
+    EdgePoint p;
+    p.pos_px = Eigen::Vector2f(c.x, c.y);
+    p.pos_undist_px = p.pos_px;
+    p.grad = Eigen::Vector2f(c.gx, c.gy);
+    p.grad_norm = c.norm;
+    p.dog = c.dog;
+    p.filtered = true;
+    out.points.push_back(p);
+  }
+  for (int i = 0; i < n; ++i)
+    if (new_id_[i] >= 0) out.index[raw_[i].pix] = new_id_[i];
+  stats_.kept_points = kept;
+  stats_.chains = static_cast<int>(out.chains.size());
+}
+
+// 2D wire-candidate label: a chain that is long, smooth and thin. Thin = most of its
+// points have an opposite-polarity partner (gradient within link_max_angle_deg of
+// anti-parallel) within wire_max_ridge_width_px along the gradient line — the other side
+// of a dark-on-light or light-on-dark ridge.
+void EdgeDetector::labelWires(EdgeMap& out) {
+  stats_.wire_candidate_chains = 0;
+  stats_.wire_candidate_points = 0;
+  const int w = out.width, h = out.height;
+  const float cos_max = static_cast<float>(std::cos(params_.link_max_angle_deg * M_PI / 180.0));
+  const float max_width = static_cast<float>(params_.wire_max_ridge_width_px);
+  const int steps = std::max(1, static_cast<int>(std::ceil(2.f * max_width)));
+  constexpr int kCurvWindow = 4;  // points; curvature from normal turning over this span
+  for (EdgeChain& ch : out.chains) {
+    if (ch.length_px < params_.wire_min_length_px || ch.num_points < 2) continue;
+    // Mean absolute curvature: turning of the normal over short windows / arc length.
+    float turn = 0.f, arc = 0.f;
+    const int first = ch.first, np = ch.num_points;
+    for (int k = 0; k + kCurvWindow < np; k += kCurvWindow) {
+      const EdgePoint& a = out.points[first + k];
+      const EdgePoint& b = out.points[first + k + kCurvWindow];
+      const float ta = std::atan2(a.grad.y(), a.grad.x());
+      const float tb = std::atan2(b.grad.y(), b.grad.x());
+      turn += std::abs(wrapPi(tb - ta));
+      float seg = 0.f;
+      for (int m = k; m < k + kCurvWindow; ++m)
+        seg += (out.points[first + m + 1].pos_px - out.points[first + m].pos_px).norm();
+      arc += seg;
+    }
+    if (arc <= 0.f || turn / arc > params_.wire_max_curvature) continue;
+    int paired = 0;
+    for (int k = 0; k < np; ++k) {
+      const EdgePoint& p = out.points[first + k];
+      const float nx = p.grad.x() / p.grad_norm, ny = p.grad.y() / p.grad_norm;
+      bool found = false;
+      for (int s = 1; s <= steps && !found; ++s) {
+        const float dist = 0.5f * s;
+        for (int side = -1; side <= 1 && !found; side += 2) {
+          const int qx = roundToInt(p.pos_px.x() + side * dist * nx);
+          const int qy = roundToInt(p.pos_px.y() + side * dist * ny);
+          if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+          const int j = out.index[static_cast<size_t>(qy) * w + qx];
+          if (j < 0) continue;
+          const EdgePoint& q = out.points[j];
+          if (q.grad.dot(p.grad) > -cos_max * p.grad_norm * q.grad_norm) continue;
+          const float along = (q.pos_px - p.pos_px).dot(Eigen::Vector2f(nx, ny));
+          if (std::abs(along) <= max_width) found = true;
+        }
+      }
+      paired += found;
+    }
+    if (paired < params_.wire_min_pair_fraction * np) continue;
+    ch.wire_candidate = true;
+    ++stats_.wire_candidate_chains;
+    stats_.wire_candidate_points += np;
+    for (int k = 0; k < np; ++k) out.points[first + k].label = kLabelWireCandidate;
+  }
+}
+
+void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
+  Stopwatch total;
+  if (!gray.empty() && gray.type() != CV_8UC1)
+    throw std::invalid_argument("EdgeDetector::detect: expected a CV_8UC1 image");
+  const int w = gray.cols, h = gray.rows;
+  out.width = w;
+  out.height = h;
+  out.points.clear();
+  out.chains.clear();
+  out.index.assign(static_cast<size_t>(w) * h, -1);
+  stats_ = EdgeStats();
+  stats_.threshold = threshold_;
+  stats_.target_points = static_cast<int>(std::lround(params_.target_points * (double(w) * h) / kRefArea));
+  if (w < 3 || h < 3) {
+    stats_.next_threshold = threshold_;
+    stats_.total_ms = total.ms();
+    return;
+  }
+  Stopwatch sw;
+  smooth(gray);
+  stats_.dog_ms = sw.ms();
+
+  sw.restart();
+  findZeroCrossings(w, h);
+  stats_.raw_points = static_cast<int>(raw_.size());
+  updateController();
+  stats_.detect_ms = sw.ms();
+
+  sw.restart();
+  if (raw_index_.size() != static_cast<size_t>(w) * h) raw_index_.assign(static_cast<size_t>(w) * h, -1);
+  for (size_t i = 0; i < raw_.size(); ++i) raw_index_[raw_[i].pix] = static_cast<int>(i);
+  link(w);
+  buildChainsAndFilter(out);
+  for (const Candidate& c : raw_) raw_index_[c.pix] = -1;
+  stats_.link_ms = sw.ms();
+
+  sw.restart();
+  labelWires(out);
+  stats_.label_ms = sw.ms();
+  stats_.total_ms = total.ms();
+}
+
+}  // namespace twv
