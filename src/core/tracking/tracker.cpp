@@ -1,0 +1,278 @@
+#include "thin_wire_vo/core/tracking/tracker.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+namespace twv {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+inline double huberCost(double r, double k) {
+  const double a = std::abs(r);
+  return a <= k ? 0.5 * r * r : k * (a - 0.5 * k);
+}
+
+}  // namespace
+
+Tracker::Tracker(const TrackingParams& params) : params_(params) {
+  cos_max_angle_ = std::cos(params_.max_grad_angle_deg * kPi / 180.0);
+}
+
+void Tracker::select(const VoFrame& prev) {
+  const std::vector<EdgePoint>& pts = prev.edges.points;
+  // Candidates: kept points with a usable inverse depth.
+  keys_.clear();
+  for (const EdgePoint& p : pts) {
+    if (p.filtered || !std::isfinite(p.inv_depth) || !std::isfinite(p.inv_depth_sigma) ||
+        p.inv_depth_sigma <= 0.f || p.inv_depth < 0.f)
+      continue;
+    keys_.push_back(p.inv_depth_sigma);
+  }
+  sel_.clear();
+  coarse_count_ = 0;
+  if (keys_.empty()) return;
+  // Better-constrained points only: sigma within a factor of the best quartile. The
+  // absolute inverse-depth sigma (not the relative one) is what drives the reprojection
+  // error (~ |t| * sigma), so far points with small sigma are kept for rotation.
+  std::vector<float>& tmp = tmp_;
+  tmp = keys_;
+  const size_t q = tmp.size() / 4;
+  std::nth_element(tmp.begin(), tmp.begin() + q, tmp.end());
+  const float sigma_max = tmp[q] * static_cast<float>(params_.min_track_sigma_ratio);
+  std::vector<float>& rhos = rhos_;
+  rhos.clear();
+
+  scratch_.clear();
+  for (const EdgePoint& p : pts) {
+    if (p.filtered || !std::isfinite(p.inv_depth) || !std::isfinite(p.inv_depth_sigma) ||
+        p.inv_depth_sigma <= 0.f || p.inv_depth < 0.f || p.inv_depth_sigma > sigma_max)
+      continue;
+    const float gn = p.grad_norm;
+    if (!(gn > 0.f)) continue;
+    Sel s;
+    const Eigen::Vector2d xn = cam_.pixelToNormalized(p.pos_undist_px.cast<double>());
+    s.ray = Eigen::Vector3d(xn.x(), xn.y(), 1.0);
+    s.n = prev.normal[&p - pts.data()];
+    s.grad_norm = gn;
+    s.rho = p.inv_depth;
+    s.sigma = p.inv_depth_sigma;
+    scratch_.push_back(s);
+    rhos.push_back(p.inv_depth);
+  }
+  if (!rhos.empty()) {
+    std::nth_element(rhos.begin(), rhos.begin() + rhos.size() / 2, rhos.end());
+    median_rho_ = rhos[rhos.size() / 2];
+  }
+  // Uniform stride subsampling to the budget keeps the spatial spread (points are stored
+  // in image order); then reorder so that a strided coarse subset comes first.
+  const int n_all = static_cast<int>(scratch_.size());
+  const int budget = std::max(1, params_.max_points);
+  std::vector<Sel>& fine = fine_;
+  fine.clear();
+  if (n_all <= budget) {
+    fine = scratch_;
+  } else {
+    const double step = static_cast<double>(n_all) / budget;
+    for (int k = 0; k < budget; ++k) fine.push_back(scratch_[static_cast<int>(k * step)]);
+  }
+  const int nf = static_cast<int>(fine.size());
+  const int nc = std::max(1, std::min(nf, params_.coarse_max_points));
+  std::vector<char>& taken = taken_;
+  taken.assign(nf, 0);
+  const double cstep = static_cast<double>(nf) / nc;
+  for (int k = 0; k < nc; ++k) {
+    const int i = std::min(nf - 1, static_cast<int>(k * cstep));
+    if (taken[i]) continue;
+    taken[i] = 1;
+    sel_.push_back(fine[i]);
+  }
+  coarse_count_ = static_cast<int>(sel_.size());
+  for (int i = 0; i < nf; ++i)
+    if (!taken[i]) sel_.push_back(fine[i]);
+}
+
+int Tracker::search(const VoFrame& cur, int level, const Eigen::Vector2d& u,
+                    const Eigen::Vector2f& n, float grad_norm, int range_cells) const {
+  const float cell = static_cast<float>(1 << level);
+  const float ux = static_cast<float>(u.x()), uy = static_cast<float>(u.y());
+  const float ratio = static_cast<float>(params_.max_grad_ratio);
+  const float cmin = static_cast<float>(cos_max_angle_);
+  int last = -2;
+  // Outward from the warped position: the nearest compatible edge along the gradient.
+  for (int a = 0; a <= range_cells; ++a) {
+    for (int sgn = (a == 0 ? 1 : -1); sgn <= 1; sgn += 2) {
+      const float d = sgn * a * cell;
+      const int id = cur.index.at(level, ux + d * n.x(), uy + d * n.y());
+      if (id < 0 || id == last) continue;
+      last = id;
+      const Eigen::Vector2f& nn = cur.normal[id];
+      if (nn.dot(n) < cmin) continue;
+      const float gn = cur.edges.points[id].grad_norm;
+      if (gn > ratio * grad_norm || grad_norm > ratio * gn) continue;
+      return id;
+    }
+  }
+  return -1;
+}
+
+void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int level, int count,
+                       double range_px, double huber_px, const Eigen::Vector3d& t_weight,
+                       Eval* e) const {
+  *e = Eval();
+  const Eigen::Matrix3d R = T.linear();
+  const Eigen::Vector3d t = T.translation();
+  const Eigen::Vector3d& tw = t_weight;
+  const double fx = cam_.fx, fy = cam_.fy, cx = cam_.cx, cy = cam_.cy;
+  const double margin = params_.image_margin_px;
+  const double xmax = cur.edges.width - 1 - margin, ymax = cur.edges.height - 1 - margin;
+  const double sl2 = params_.localization_sigma_px * params_.localization_sigma_px;
+  const int range_cells = std::max(0, static_cast<int>(std::ceil(range_px / (1 << level))));
+  const double penalty_r = range_px + huber_px;
+  Eigen::Matrix<double, 1, 6> J;
+  for (int i = 0; i < count; ++i) {
+    const Sel& s = sel_[i];
+    const Eigen::Vector3d q = R * s.ray + t * s.rho;  // rho * point in cur frame
+    if (q.z() < 1e-6) continue;                        // behind the camera: not used
+    const double iz = 1.0 / q.z();
+    const Eigen::Vector2d u(fx * q.x() * iz + cx, fy * q.y() * iz + cy);
+    if (!(u.x() >= margin && u.y() >= margin && u.x() <= xmax && u.y() <= ymax)) continue;
+    ++e->used;
+    // d u / d q  (2x3)
+    const double a00 = fx * iz, a02 = -fx * q.x() * iz * iz;
+    const double a11 = fy * iz, a12 = -fy * q.y() * iz * iz;
+    const int id = search(cur, level, u, s.n, s.grad_norm, range_cells);
+    const Eigen::Vector2d nrm =
+        (id >= 0 ? cur.normal[id] : s.n).cast<double>();  // residual direction
+    // Depth uncertainty moves the warped point by (du/drho) sigma along t's image flow.
+    // Evaluated with a fixed translation (start of the level), not the iterate: weights
+    // that shrink with the estimated t would reward spurious translation.
+    const double drdrho =
+        nrm.x() * (a00 * tw.x() + a02 * tw.z()) + nrm.y() * (a11 * tw.y() + a12 * tw.z());
+    const double w = 1.0 / (sl2 + drdrho * drdrho * s.sigma * s.sigma);
+    if (id < 0) {
+      e->cost += w * huberCost(penalty_r, huber_px);
+      continue;
+    }
+    ++e->matched;
+    const Eigen::Vector2f& m = cur.edges.points[id].pos_undist_px;
+    const double r = nrm.x() * (u.x() - m.x()) + nrm.y() * (u.y() - m.y());
+    const double ar = std::abs(r);
+    e->cost += w * huberCost(r, huber_px);
+    const double wh = ar <= huber_px ? 1.0 : huber_px / ar;
+    if (ar <= huber_px) {
+      ++e->inliers;
+      e->sq_inlier += r * r;
+    }
+    e->chi2 += w * wh * r * r;
+    // J = n^T du/dq dq/dxi, dq/dxi = [rho I, -[q]x] for a left perturbation [v, w].
+    const Eigen::Vector3d gq(nrm.x() * a00, nrm.y() * a11, nrm.x() * a02 + nrm.y() * a12);
+    J.head<3>() = s.rho * gq.transpose();
+    J.tail<3>() = q.cross(gq).transpose();  // gq^T (-[q]x) = (q x gq)^T
+    const double ww = w * wh;
+    e->H.noalias() += ww * J.transpose() * J;
+    e->g.noalias() += ww * J.transpose() * r;
+  }
+}
+
+bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& cam,
+                    const Eigen::Isometry3d& T_guess, const RotationPrior* rot_prior,
+                    TrackingResult* out) {
+  *out = TrackingResult();
+  cam_ = cam;
+  if (!prev.has_depth || prev.normal.size() != prev.edges.points.size() ||
+      cur.normal.size() != cur.edges.points.size()) {
+    out->failure = "previous frame has no depth";
+    return false;
+  }
+  if (cur.index.levels() < 1 || cur.numPoints() == 0) {
+    out->failure = "no edges in the new frame";
+    return false;
+  }
+  select(prev);
+  const int n_fine = static_cast<int>(sel_.size());
+  if (n_fine < params_.min_matches) {
+    out->failure = "too few usable points in the previous frame";
+    return false;
+  }
+  const bool use_prior = rot_prior && rot_prior->weight > 0.0;
+  Eigen::Matrix3d R_cur_prev_prior = Eigen::Matrix3d::Identity();
+  if (use_prior) R_cur_prev_prior = rot_prior->R_prev_cur.transpose();
+
+  Eigen::Isometry3d T = T_guess;
+  const int top = std::min(params_.pyramid_levels, cur.index.levels()) - 1;
+  Eval e, en;
+  for (int level = std::max(0, top); level >= 0; --level) {
+    const bool fine = level == 0;
+    const int count = fine ? n_fine : coarse_count_;
+    const double cell = 1 << level;
+    const double range = fine ? params_.search_range_px : params_.coarse_search_cells * cell;
+    const double huber = params_.huber_px * cell;
+    const int iters = fine ? params_.fine_iterations : params_.coarse_iterations;
+    auto addPrior = [&](const Eigen::Isometry3d& Tx, Eval* ev) {
+      if (!use_prior) return;
+      const Eigen::Vector3d r = logSO3(Tx.linear() * R_cur_prev_prior.transpose());
+      ev->cost += 0.5 * rot_prior->weight * r.squaredNorm();
+      ev->H.bottomRightCorner<3, 3>() += rot_prior->weight * Eigen::Matrix3d::Identity();
+      ev->g.tail<3>() += rot_prior->weight * r;
+    };
+    const Eigen::Vector3d t_weight = T.translation();
+    evaluate(cur, T, level, count, range, huber, t_weight, &e);
+    addPrior(T, &e);
+    double lambda = 1e-3;
+    for (int it = 0; it < iters; ++it) {
+      if (e.matched < 6) break;
+      Matrix6d A = e.H;
+      const double tiny = 1e-9 * (A.trace() / 6.0 + 1e-12);
+      for (int k = 0; k < 6; ++k) A(k, k) += lambda * A(k, k) + tiny;
+      const Vector6d dx = A.ldlt().solve(-e.g);
+      if (!dx.allFinite()) break;
+      const Eigen::Isometry3d Tn = expSE3(dx) * T;
+      evaluate(cur, Tn, level, count, range, huber, t_weight, &en);
+      addPrior(Tn, &en);
+      ++out->iterations;
+      if (en.cost < e.cost) {
+        T = Tn;
+        e = en;
+        lambda = std::max(1e-7, lambda * 0.3);
+        if (dx.tail<3>().norm() < 1e-6 && dx.head<3>().norm() * (median_rho_ + 1e-9) < 1e-6)
+          break;
+      } else {
+        lambda *= 8.0;
+        if (lambda > 1e4) break;
+      }
+    }
+  }
+
+  out->T_cur_prev = T;
+  out->used_points = e.used;
+  out->matched_points = e.matched;
+  out->inliers = e.inliers;
+  out->rms_px = e.inliers > 0 ? std::sqrt(e.sq_inlier / e.inliers) : 0.0;
+  out->quality = n_fine > 0 ? std::min(1.0, static_cast<double>(e.inliers) / n_fine) : 0.0;
+  // Covariance from the Gauss-Newton Hessian, inflated when residuals exceed the model.
+  Matrix6d H = e.H;
+  const double dof = std::max(1, e.matched - 6);
+  const double s2 = std::max(1.0, e.chi2 / dof);
+  for (int k = 0; k < 6; ++k) H(k, k) += 1e-12 + 1e-9 * H.trace();
+  out->cov = H.ldlt().solve(Matrix6d::Identity()) * s2;
+
+  const double rot = rotationAngle(T.linear());
+  if (!T.matrix().allFinite()) {
+    out->failure = "solution not finite";
+  } else if (e.inliers < params_.min_matches) {
+    out->failure = "too few matches";
+  } else if (out->quality < params_.min_quality) {
+    out->failure = "tracking quality too low";
+  } else if (rot > params_.max_rotation_rad) {
+    out->failure = "rotation diverged";
+  } else if (T.translation().norm() * median_rho_ > params_.max_translation_rel) {
+    out->failure = "translation diverged";
+  } else {
+    out->ok = true;
+  }
+  return out->ok;
+}
+
+}  // namespace twv

@@ -1,0 +1,184 @@
+#include "thin_wire_vo/core/tracking/tracker.h"
+
+#include <gtest/gtest.h>
+
+#include "synthetic_edges.h"
+
+namespace twv {
+namespace {
+
+using test::angleDeg;
+using test::randomScene;
+using test::renderEdges;
+using test::rotationErrorDeg;
+
+Eigen::Isometry3d motion(const Eigen::Vector3d& axis, double deg, const Eigen::Vector3d& t) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(deg * M_PI / 180.0, axis.normalized()).toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
+// Mean image displacement (px) of prev's points under the true motion.
+double meanFlowPx(const VoFrame& prev, const CameraModel& cam, const Eigen::Isometry3d& T) {
+  double sum = 0;
+  int n = 0;
+  for (const EdgePoint& p : prev.edges.points) {
+    const Eigen::Vector2d xn = cam.pixelToNormalized(p.pos_undist_px.cast<double>());
+    const Eigen::Vector3d X = Eigen::Vector3d(xn.x(), xn.y(), 1.0) / p.inv_depth;
+    Eigen::Vector2d u;
+    if (!cam.project(T * X, &u)) continue;
+    sum += (u - p.pos_undist_px.cast<double>()).norm();
+    ++n;
+  }
+  return n ? sum / n : 0.0;
+}
+
+struct Case {
+  VoFrame prev, cur;
+  CameraModel cam = test::testCamera();
+};
+
+void makeCase(unsigned seed, const Eigen::Isometry3d& T_cur_prev, Case* c,
+              double noise_px = 0.0) {
+  const test::SynthScene sc = randomScene(seed, 160, c->cam);
+  renderEdges(sc, c->cam, Eigen::Isometry3d::Identity(), 0.002f, &c->prev, 3, 0.0, seed);
+  renderEdges(sc, c->cam, T_cur_prev, 0.002f, &c->cur, 3, noise_px, seed + 1);
+}
+
+void expectRecovered(const Eigen::Isometry3d& T_true, const TrackingResult& r) {
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_LT(rotationErrorDeg(r.T_cur_prev.linear(), T_true.linear()), 0.05);
+  EXPECT_LT(angleDeg(r.T_cur_prev.translation(), T_true.translation()), 1.0);
+  EXPECT_NEAR(r.T_cur_prev.translation().norm(), T_true.translation().norm(),
+              0.05 * T_true.translation().norm());
+}
+
+TEST(Tracker, RecoversSmallMotion) {
+  const Eigen::Isometry3d T = motion({0.3, 1.0, 0.2}, 1.0, {0.03, -0.01, 0.08});
+  Case c;
+  makeCase(11, T, &c);
+  Tracker tr;
+  TrackingResult r;
+  tr.track(c.prev, c.cur, c.cam, Eigen::Isometry3d::Identity(), nullptr, &r);
+  expectRecovered(T, r);
+  EXPECT_GT(r.quality, 0.6);
+  EXPECT_LT(r.rms_px, 0.3);
+}
+
+TEST(Tracker, RecoversLargeMotionCoarseToFine) {
+  // Yaw + pitch of ~4.5 deg and a step forward: > 30 px mean image motion at 752x480.
+  const Eigen::Isometry3d T = motion({0.2, 1.0, 0.05}, 4.5, {0.06, 0.02, 0.15});
+  Case c;
+  makeCase(23, T, &c);
+  ASSERT_GE(meanFlowPx(c.prev, c.cam, T), 30.0);
+  Tracker tr;
+  TrackingResult r;
+  tr.track(c.prev, c.cur, c.cam, Eigen::Isometry3d::Identity(), nullptr, &r);
+  expectRecovered(T, r);
+}
+
+TEST(Tracker, LargeMotionNeedsTheCoarseLevels) {
+  // Same motion with the pyramid switched off: a 4 px search cannot bridge 30 px, which
+  // shows the coarse levels are what makes the previous test pass.
+  const Eigen::Isometry3d T = motion({0.2, 1.0, 0.05}, 4.5, {0.06, 0.02, 0.15});
+  Case c;
+  makeCase(23, T, &c);
+  TrackingParams p;
+  p.pyramid_levels = 1;
+  Tracker tr(p);
+  TrackingResult r;
+  tr.track(c.prev, c.cur, c.cam, Eigen::Isometry3d::Identity(), nullptr, &r);
+  const bool good = r.ok && rotationErrorDeg(r.T_cur_prev.linear(), T.linear()) < 0.05;
+  EXPECT_FALSE(good);
+}
+
+TEST(Tracker, RobustToPositionNoise) {
+  const Eigen::Isometry3d T = motion({1.0, 0.4, -0.3}, 2.0, {-0.05, 0.02, 0.1});
+  Case c;
+  makeCase(5, T, &c, /*noise_px=*/0.3);
+  Tracker tr;
+  TrackingResult r;
+  tr.track(c.prev, c.cur, c.cam, Eigen::Isometry3d::Identity(), nullptr, &r);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_LT(rotationErrorDeg(r.T_cur_prev.linear(), T.linear()), 0.1);
+  EXPECT_LT(angleDeg(r.T_cur_prev.translation(), T.translation()), 3.0);
+}
+
+TEST(Tracker, RotationWithUncertainPriorDepth) {
+  // Initialisation case: every point has the same wide prior depth; pure rotation must
+  // still be found exactly (rotation does not depend on depth).
+  const Eigen::Isometry3d T = motion({0.1, 1.0, 0.3}, 2.5, {0, 0, 0});
+  Case c;
+  makeCase(7, T, &c);
+  for (EdgePoint& p : c.prev.edges.points) {
+    p.inv_depth = 0.25f;
+    p.inv_depth_sigma = 0.25f;
+  }
+  Tracker tr;
+  TrackingResult r;
+  tr.track(c.prev, c.cur, c.cam, Eigen::Isometry3d::Identity(), nullptr, &r);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_LT(rotationErrorDeg(r.T_cur_prev.linear(), T.linear()), 0.05);
+  EXPECT_LT(r.T_cur_prev.translation().norm() * 0.25, 0.01);
+}
+
+TEST(Tracker, RotationPriorRescuesVeryLargeRotation) {
+  // 12 deg (~95 px) is beyond the coarse search; the gyro-style rotation prior brings the
+  // initial guess into range.
+  const Eigen::Isometry3d T = motion({0.0, 1.0, 0.1}, 12.0, {0.02, 0.0, 0.05});
+  Case c;
+  makeCase(31, T, &c);
+  Tracker tr;
+  RotationPrior prior;
+  prior.R_prev_cur = T.linear().transpose() *
+                     Eigen::AngleAxisd(0.3 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  prior.weight = 1.0 / std::pow(0.5 * M_PI / 180.0, 2);  // 0.5 deg sigma
+  Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
+  guess.linear() = prior.R_prev_cur.transpose();
+  TrackingResult r;
+  tr.track(c.prev, c.cur, c.cam, guess, &prior, &r);
+  expectRecovered(T, r);
+}
+
+TEST(Tracker, DetectsLossOnUnrelatedFrame) {
+  Case c;
+  makeCase(3, Eigen::Isometry3d::Identity(), &c);
+  const test::SynthScene other = randomScene(999, 160, c.cam);
+  renderEdges(other, c.cam, Eigen::Isometry3d::Identity(), 0.002f, &c.cur, 3, 0.0, 5);
+  Tracker tr;
+  TrackingResult r;
+  EXPECT_FALSE(tr.track(c.prev, c.cur, c.cam, Eigen::Isometry3d::Identity(), nullptr, &r));
+  EXPECT_FALSE(r.failure.empty());
+  EXPECT_LT(r.quality, 0.3);
+}
+
+TEST(Tracker, EmptyFramesFailCleanly) {
+  Case c;
+  makeCase(3, Eigen::Isometry3d::Identity(), &c);
+  VoFrame empty;
+  empty.edges.width = c.cam.width;
+  empty.edges.height = c.cam.height;
+  empty.normalsFromGradient();
+  empty.buildIndex(3);
+  Tracker tr;
+  TrackingResult r;
+  EXPECT_FALSE(tr.track(c.prev, empty, c.cam, Eigen::Isometry3d::Identity(), nullptr, &r));
+  EXPECT_FALSE(r.failure.empty());
+  empty.has_depth = true;
+  EXPECT_FALSE(tr.track(empty, c.cur, c.cam, Eigen::Isometry3d::Identity(), nullptr, &r));
+  EXPECT_FALSE(r.failure.empty());
+}
+
+TEST(Motion, LogExpRoundTrip) {
+  Vector6d xi;
+  xi << 0.3, -0.2, 0.5, 0.4, -0.1, 0.25;
+  const Vector6d back = logSE3(expSE3(xi));
+  EXPECT_LT((back - xi).norm(), 1e-9);
+  const Eigen::Isometry3d T = expSE3(xi);
+  const Eigen::Isometry3d T3 = scaleMotion(T, 1.0, 3.0);
+  EXPECT_LT((T3.matrix() - (T * T * T).matrix()).norm(), 1e-9);
+}
+
+}  // namespace
+}  // namespace twv
