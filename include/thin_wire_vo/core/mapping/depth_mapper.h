@@ -1,0 +1,109 @@
+// Edge mapping after REBVO (Tarrio & Pedre 2015; thesis 3.3.3): per-point inverse-depth
+// Kalman filter. Each new edge point is matched to the previous edge map by a search along
+// its epipolar line (new -> old) limited by its predicted inverse depth +- uncertainty;
+// the matched old point's depth is propagated through the motion and fused with the new
+// triangulation; depths are then regularised along the linked chains without crossing
+// depth discontinuities.
+//
+// Inverse depth rho is per point in the frame that owns the EdgeMap, in 1/visual-unit
+// (EdgePoint::inv_depth / inv_depth_sigma / matches / match_id).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "thin_wire_vo/core/common/camera.h"
+#include "thin_wire_vo/core/tracking/vo_frame.h"
+
+namespace twv {
+
+struct MappingParams {
+  double init_inv_depth = 0.25;        // 1/unit, inverse-depth prior of a fresh map (sets the visual scale)
+  double init_sigma_rel = 1.0;         // prior sigma of a fresh map, relative to its inverse depth
+  double new_point_sigma_rel = 1.0;    // sigma of unmatched points without a nearby prior, relative to the median
+  double search_sigmas = 2.5;          // epipolar search covers predicted rho +- this x sigma
+  double max_search_px = 40.0;         // px, longest epipolar search segment
+  double search_margin_px = 1.5;       // px, search extension beyond both ends (motion error)
+  double search_step_px = 0.7;         // px, sampling step along the epipolar line
+  double max_grad_angle_deg = 40.0;    // deg, gradient-direction compatibility of a match
+  double max_grad_ratio = 2.5;         // max gradient-norm ratio of a match (either way)
+  double localization_sigma_px = 0.5;  // px, edge localisation error along the gradient
+  double min_epipolar_cos = 0.2;       // |cos| between epipolar line and gradient below this: no depth update
+  double gate_sigmas = 3.0;            // innovation gate of the Kalman update, sigmas
+  double process_noise_rel = 0.01;     // inverse-depth noise added per frame, relative to rho
+  double min_inv_depth = 1e-3;         // 1/unit, lower clamp of inverse depth (far limit)
+  double max_inv_depth = 10.0;         // 1/unit, upper clamp of inverse depth (near limit)
+  double warp_prior_radius_px = 2.0;   // px, search radius (along the gradient) for a forward-warped depth prior
+  bool regularize = true;              // smooth inverse depth along linked chains
+  double reg_max_angle_deg = 30.0;     // deg, neighbours with more gradient-direction difference are not averaged
+  double reg_gate_sigmas = 2.0;        // neighbours whose depths differ by more sigmas are not averaged
+
+  template <class V>
+  void visit(V& v) {
+    v("init_inv_depth", init_inv_depth, "1/unit, inverse-depth prior of a fresh map (fixes the monocular scale at start)");
+    v("init_sigma_rel", init_sigma_rel, "sigma of the prior of a fresh map, relative to its inverse depth");
+    v("new_point_sigma_rel", new_point_sigma_rel, "sigma of new unmatched points without nearby prior, relative to the map median inverse depth");
+    v("search_sigmas", search_sigmas, "epipolar search covers the predicted inverse depth +- this many sigmas");
+    v("max_search_px", max_search_px, "px, maximal length of the epipolar search segment");
+    v("search_margin_px", search_margin_px, "px, extension of the epipolar search beyond both ends (motion error)");
+    v("search_step_px", search_step_px, "px, sampling step along the epipolar line");
+    v("max_grad_angle_deg", max_grad_angle_deg, "deg, max gradient-direction difference of a mapping match");
+    v("max_grad_ratio", max_grad_ratio, "max ratio of the gradient norms of a mapping match (either way)");
+    v("localization_sigma_px", localization_sigma_px, "px, edge localisation error along the gradient (measurement noise)");
+    v("min_epipolar_cos", min_epipolar_cos, "|cos| of the angle between epipolar line and gradient below which a match gives no depth");
+    v("gate_sigmas", gate_sigmas, "innovation gate of the inverse-depth Kalman update, in sigmas");
+    v("process_noise_rel", process_noise_rel, "inverse-depth process noise per frame, relative to the inverse depth");
+    v("min_inv_depth", min_inv_depth, "1/unit, lower clamp of inverse depth (farthest depth)");
+    v("max_inv_depth", max_inv_depth, "1/unit, upper clamp of inverse depth (nearest depth)");
+    v("warp_prior_radius_px", warp_prior_radius_px, "px, radius along the gradient for a forward-warped depth prior");
+    v("regularize", regularize, "smooth inverse depth along linked chains (never across discontinuities)");
+    v("reg_max_angle_deg", reg_max_angle_deg, "deg, chain neighbours with larger gradient-direction difference are not averaged");
+    v("reg_gate_sigmas", reg_gate_sigmas, "chain neighbours whose inverse depths differ by more sigmas are not averaged");
+  }
+};
+
+struct MappingStats {
+  int points = 0;         // kept points of the new frame
+  int matched = 0;        // found an epipolar match
+  int updated = 0;        // of which Kalman-updated with a depth observation
+  int inconsistent = 0;   // match rejected by the innovation gate
+  int warp_prior = 0;     // unmatched, initialised from a forward-warped neighbour
+  int fresh = 0;          // unmatched, wide prior
+  int regularized = 0;    // points smoothed along their chain
+  double median_inv_depth = 0.0;  // 1/unit, of the new map
+};
+
+class DepthMapper {
+ public:
+  explicit DepthMapper(const MappingParams& params = MappingParams());
+
+  // Fresh map: every kept point gets inverse depth `inv_depth` with sigma
+  // init_sigma_rel * inv_depth, matches = 0.
+  void initialize(double inv_depth, VoFrame* f) const;
+
+  // Depth of `cur` from `prev` (with depth) and the tracked motion T_cur_prev. cam: ideal
+  // pinhole intrinsics. Sets cur->has_depth.
+  void update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev, const CameraModel& cam,
+              VoFrame* cur, MappingStats* stats);
+
+  // Smooths inverse depth along linked chains (part of update when params.regularize).
+  int regularize(VoFrame* f);
+
+  // Median inverse depth of the points with at least min_matches (all valid points if
+  // fewer than 20 qualify); 0 if none.
+  static double medianInvDepth(const VoFrame& f, int min_matches);
+
+  const MappingParams& params() const { return params_; }
+
+ private:
+  MappingParams params_;
+  double cos_match_ = 0.0, cos_reg_ = 0.0;
+  // Buffers reused across frames.
+  std::vector<float> prop_rho_, prop_sigma_;
+  std::vector<int> warp_grid_, warp_touched_;
+  std::vector<float> reg_rho_;
+  int grid_w_ = 0, grid_h_ = 0;
+};
+
+}  // namespace twv

@@ -1,0 +1,209 @@
+#include "thin_wire_vo/core/mapping/depth_mapper.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "../tracking/synthetic_edges.h"
+
+namespace twv {
+namespace {
+
+using test::randomScene;
+using test::renderEdges;
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// Camera walking forward (z) at ~1.2 m/s, 30 Hz, with gait bobbing, sway and small yaw:
+// pose of camera k in the world (= camera 0) frame.
+Eigen::Isometry3d walkPose(int k) {
+  const double t = k / 30.0;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0.03 * std::sin(2 * M_PI * 1.0 * t),
+                                    0.02 * std::sin(2 * M_PI * 2.0 * t), 1.2 * t);
+  T.linear() = Eigen::AngleAxisd(0.03 * std::sin(2 * M_PI * 0.5 * t), Eigen::Vector3d::UnitY())
+                   .toRotationMatrix();
+  return T;
+}
+
+struct Sequence {
+  CameraModel cam = test::testCamera();
+  test::SynthScene scene;
+  std::vector<VoFrame> frames;
+};
+
+// Renders frames 0..n-1; the true inverse depth is kept in a copy for checking.
+void renderSequence(int n, unsigned seed, Sequence* s, std::vector<std::vector<float>>* truth) {
+  s->scene = randomScene(seed, 220, s->cam, 3.0, 14.0, 1.2);
+  s->frames.resize(n);
+  truth->resize(n);
+  for (int k = 0; k < n; ++k) {
+    renderEdges(s->scene, s->cam, walkPose(k).inverse(), 0.f, &s->frames[k], 1, 0.0, seed + k);
+    for (const EdgePoint& p : s->frames[k].edges.points) (*truth)[k].push_back(p.inv_depth);
+    for (EdgePoint& p : s->frames[k].edges.points) p.inv_depth = p.inv_depth_sigma = NAN;
+    s->frames[k].has_depth = false;
+  }
+}
+
+TEST(DepthMapper, ConvergesOnWalkingSequence) {
+  Sequence s;
+  std::vector<std::vector<float>> truth;
+  const int n = 40;
+  renderSequence(n, 4, &s, &truth);
+  MappingParams mp;
+  DepthMapper mapper(mp);
+  mapper.initialize(mp.init_inv_depth, &s.frames[0]);
+  // The true scale is metric; the map's scale is fixed by the prior. Compare after the
+  // frame-0 prior has been overcome: the filter is fed the true motion here, so the
+  // estimated inverse depths must become metric.
+  MappingStats st;
+  for (int k = 1; k < n; ++k) {
+    const Eigen::Isometry3d T_cur_prev = walkPose(k).inverse() * walkPose(k - 1);
+    mapper.update(s.frames[k - 1], T_cur_prev, s.cam, &s.frames[k], &st);
+    if (getenv("TWV_DEBUG"))
+      printf("k=%d pts %d matched %d updated %d incons %d warp %d fresh %d reg %d med %.3f\n", k,
+             st.points, st.matched, st.updated, st.inconsistent, st.warp_prior, st.fresh,
+             st.regularized, st.median_inv_depth);
+  }
+  const VoFrame& last = s.frames[n - 1];
+  std::vector<double> rel_err, sig, err_over_sigma;
+  int converged = 0, kept = 0;
+  for (size_t i = 0; i < last.edges.points.size(); ++i) {
+    const EdgePoint& p = last.edges.points[i];
+    ++kept;
+    if (p.matches < 5) continue;
+    ++converged;
+    rel_err.push_back(std::abs(p.inv_depth - truth[n - 1][i]) / truth[n - 1][i]);
+    sig.push_back(p.inv_depth_sigma / truth[n - 1][i]);
+    err_over_sigma.push_back(std::abs(p.inv_depth - truth[n - 1][i]) / p.inv_depth_sigma);
+  }
+  std::sort(rel_err.begin(), rel_err.end());
+  const double med = median(rel_err);
+  const double p90 = rel_err.empty() ? NAN : rel_err[rel_err.size() * 9 / 10];
+  RecordProperty("median_rel_err", std::to_string(med));
+  printf("points %d, matched >=5 frames %d; rel. inverse-depth error median %.4f p90 %.4f; "
+         "median rel sigma %.4f median err/sigma %.3f\n",
+         kept, converged, med, p90, median(sig), median(err_over_sigma));
+  EXPECT_GT(converged, kept / 2);
+  EXPECT_LT(med, 0.03);
+  EXPECT_LT(p90, 0.15);
+  // Sigma started at 1.0 relative to the prior; it must shrink by 5x and stay consistent
+  // (errors not larger than the filter believes).
+  EXPECT_LT(median(sig), 0.2);
+  EXPECT_LT(median(err_over_sigma), 1.0);
+  EXPECT_GT(st.updated, st.points / 2);
+}
+
+TEST(DepthMapper, NoParallaxKeepsPriorAndCountsMatches) {
+  // Pure rotation: matches are found (the rotation is compensated) but give no depth
+  // information, so the prior survives unchanged apart from the process noise.
+  Sequence s;
+  std::vector<std::vector<float>> truth;
+  s.scene = randomScene(9, 150, s.cam);
+  s.frames.resize(2);
+  Eigen::Isometry3d T1 = Eigen::Isometry3d::Identity();
+  T1.linear() = Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.2, 1, 0).normalized()).toRotationMatrix();
+  renderEdges(s.scene, s.cam, Eigen::Isometry3d::Identity(), 0.f, &s.frames[0], 1);
+  renderEdges(s.scene, s.cam, T1, 0.f, &s.frames[1], 1);
+  MappingParams mp;
+  mp.regularize = false;  // checks the propagation alone
+  DepthMapper mapper(mp);
+  mapper.initialize(0.3, &s.frames[0]);
+  MappingStats st;
+  mapper.update(s.frames[0], T1, s.cam, &s.frames[1], &st);
+  EXPECT_GT(st.matched, st.points * 8 / 10);
+  EXPECT_EQ(st.updated, 0);
+  int with_match = 0, bad = 0;
+  const std::vector<EdgePoint>& old_pts = s.frames[0].edges.points;
+  for (const EdgePoint& p : s.frames[1].edges.points) {
+    if (p.matches != 1) continue;
+    ++with_match;
+    // Rotation changes a point's z: rho_cur = rho_old / (R * ray_old).z.
+    const Eigen::Vector2d xn = s.cam.pixelToNormalized(old_pts[p.match_id].pos_undist_px.cast<double>());
+    const double expect = 0.3 / (T1.linear() * Eigen::Vector3d(xn.x(), xn.y(), 1.0)).z();
+    if (std::abs(p.inv_depth - expect) > 1e-3) ++bad;
+  }
+  EXPECT_EQ(bad, 0);
+  EXPECT_EQ(with_match, st.matched);
+}
+
+// A straight chain whose true inverse depth steps from 0.5 to 0.2 in the middle (an edge
+// in front of another one), with noisy converged estimates.
+VoFrame steppedChain(std::vector<float>* truth, double noise) {
+  VoFrame f;
+  f.edges.width = 200;
+  f.edges.height = 100;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> N(0, noise);
+  const int n = 60;
+  for (int i = 0; i < n; ++i) {
+    EdgePoint p;
+    p.pos_px = p.pos_undist_px = Eigen::Vector2f(20.f + i, 50.f);
+    p.grad = Eigen::Vector2f(0.f, 30.f);
+    p.grad_norm = 30.f;
+    p.prev = i > 0 ? i - 1 : -1;
+    p.next = i + 1 < n ? i + 1 : -1;
+    p.chain = 0;
+    const float rho = i < n / 2 ? 0.5f : 0.2f;
+    truth->push_back(rho);
+    p.inv_depth = rho + static_cast<float>(N(rng));
+    p.inv_depth_sigma = 0.01f;
+    p.matches = 5;
+    f.edges.points.push_back(p);
+  }
+  f.normalsFromGradient();
+  f.buildIndex(1);
+  f.has_depth = true;
+  return f;
+}
+
+double rms(const VoFrame& f, const std::vector<float>& truth, int a, int b) {
+  double s = 0;
+  for (int i = a; i < b; ++i) s += std::pow(f.edges.points[i].inv_depth - truth[i], 2);
+  return std::sqrt(s / (b - a));
+}
+
+TEST(DepthMapper, RegularisationDoesNotSmearAcrossDiscontinuities) {
+  std::vector<float> truth;
+  VoFrame f = steppedChain(&truth, 0.01);
+  const double rms_before_a = rms(f, truth, 0, 30), rms_before_b = rms(f, truth, 30, 60);
+  DepthMapper mapper;
+  const int n = mapper.regularize(&f);
+  EXPECT_GT(n, 50);
+  // No point moved towards the other side of the step.
+  for (int i = 0; i < 60; ++i) EXPECT_NEAR(f.edges.points[i].inv_depth, truth[i], 0.035) << i;
+  EXPECT_GT(f.edges.points[29].inv_depth, 0.46f);
+  EXPECT_LT(f.edges.points[30].inv_depth, 0.24f);
+  // But within each side the noise went down.
+  EXPECT_LT(rms(f, truth, 0, 30), 0.8 * rms_before_a);
+  EXPECT_LT(rms(f, truth, 30, 60), 0.8 * rms_before_b);
+}
+
+TEST(DepthMapper, RegularisationSkipsNeighboursOfOtherDirection) {
+  std::vector<float> truth;
+  VoFrame f = steppedChain(&truth, 0.0);
+  // Point 10 links to a neighbour with the opposite gradient (another edge): not averaged.
+  f.edges.points[11].grad = Eigen::Vector2f(0.f, -30.f);
+  f.edges.points[11].inv_depth = 0.52f;
+  f.normalsFromGradient();
+  DepthMapper mapper;
+  mapper.regularize(&f);
+  EXPECT_NEAR(f.edges.points[10].inv_depth, 0.5f, 1e-6);  // only point 9 (0.5) averaged
+}
+
+TEST(DepthMapper, MedianInvDepth) {
+  std::vector<float> truth;
+  VoFrame f = steppedChain(&truth, 0.0);
+  const double m = DepthMapper::medianInvDepth(f, 2);
+  EXPECT_TRUE(m == 0.5 || m == 0.2);
+  VoFrame empty;
+  EXPECT_EQ(DepthMapper::medianInvDepth(empty, 0), 0.0);
+}
+
+}  // namespace
+}  // namespace twv
