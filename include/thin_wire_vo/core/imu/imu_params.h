@@ -22,8 +22,9 @@ struct ImuParams {
   int clip_run_samples = 3;              // equal consecutive values that make a plateau
   // Stillness and initialisation.
   double still_window_s = 1.0;            // s, window analysed for stillness
-  double still_gyro_std_radps = 0.03;     // rad/s, max gyro standard deviation when still
-  double still_accel_std_mps2 = 0.25;     // m/s^2, max accel standard deviation when still
+  double still_block_s = 0.1;             // s, spreads are taken over block means (ignores vibration)
+  double still_gyro_std_radps = 0.02;     // rad/s, max spread of the gyro block means when still
+  double still_accel_std_mps2 = 0.15;     // m/s^2, max spread of the accel block means when still
   double still_max_gyro_radps = 0.1;      // rad/s, max |mean gyro| (bias) accepted when still
   double still_accel_norm_tol_mps2 = 0.8; // m/s^2, | |mean accel| - gravity | when still
   double gravity_mps2 = 9.80665;          // m/s^2, magnitude of gravity
@@ -63,8 +64,9 @@ struct ImuParams {
     v("clip_min_accel_mps2", clip_min_accel_mps2, "m/s^2, runs of equal accel values above this magnitude are clipping");
     v("clip_run_samples", clip_run_samples, "samples, length of a run of equal values that counts as clipping");
     v("still_window_s", still_window_s, "s, window analysed for stillness (bias and gravity initialisation)");
-    v("still_gyro_std_radps", still_gyro_std_radps, "rad/s, max gyro standard deviation of a still window");
-    v("still_accel_std_mps2", still_accel_std_mps2, "m/s^2, max accelerometer standard deviation of a still window");
+    v("still_block_s", still_block_s, "s, stillness spreads are measured on means over blocks of this length (vibration averages out)");
+    v("still_gyro_std_radps", still_gyro_std_radps, "rad/s, max standard deviation of the gyro block means in a still window");
+    v("still_accel_std_mps2", still_accel_std_mps2, "m/s^2, max standard deviation of the accelerometer block means in a still window");
     v("still_max_gyro_radps", still_max_gyro_radps, "rad/s, max mean gyro magnitude (bias) of a still window");
     v("still_accel_norm_tol_mps2", still_accel_norm_tol_mps2, "m/s^2, max difference of the mean accel norm from gravity when still");
     v("gravity_mps2", gravity_mps2, "m/s^2, magnitude of gravity");
