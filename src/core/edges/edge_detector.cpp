@@ -4,19 +4,46 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "thin_wire_vo/core/common/timing.h"
 
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define TWV_EDGES_MULTIVERSION __attribute__((target_clones("avx2", "default")))
+#else
+#define TWV_EDGES_MULTIVERSION
+#endif
+
 namespace twv {
 namespace {
 
 constexpr double kRefArea = 752.0 * 480.0;  // px^2, image area target_points refers to
-constexpr int kHistBins = 256;
-// The controller histogram spans [threshold / kHistSpan, threshold * kHistSpan]: one frame
-// can see the exact threshold for brightness changes up to that factor.
+// Controller histogram of candidate gradient norms: bins on log2(|grad|^2) taken from
+// the float bit pattern (piecewise-linear log, monotonic), 2^kHistBinsLog2Oct bins per
+// octave of |grad|^2, starting at (threshold / kHistSpan)^2. One frame thus sees the exact
+// threshold for brightness changes up to a factor kHistSpan down (and any factor up).
+constexpr int kHistBinsLog2Oct = 4;
+constexpr int kHistShift = 23 - kHistBinsLog2Oct;
 constexpr float kHistSpan = 4.f;
+constexpr int kHistBins = 64 << kHistBinsLog2Oct;  // 64 octaves of |grad|^2: everything
+// Candidates below the threshold only feed the histogram; they are evaluated on every
+// kSubRows-th row (weight kSubRows) to save time.
+constexpr int kSubRows = 4;
+// Gradient unit of the fixed-point images: central difference of g0 = 2 * kBlurScale * grad.
+constexpr float kGradUnit = 2.f * edges_internal::kBlurScale;
+
+inline uint32_t floatBits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, sizeof(u));
+  return u;
+}
+inline float bitsFloat(uint32_t u) {
+  float f;
+  std::memcpy(&f, &u, sizeof(f));
+  return f;
+}
 
 inline int roundToInt(float v) { return static_cast<int>(std::floor(v + 0.5f)); }
 
@@ -32,38 +59,73 @@ inline float wrapPi(float a) {
 
 EdgeDetector::EdgeDetector(const EdgeParams& params)
     : params_(params), threshold_(params.initial_threshold) {
+  if (!(params.sigma1 > params.sigma0))
+    throw std::invalid_argument("edges: sigma1 must be larger than sigma0");
+  k0_ = edges_internal::makeKernel(params.sigma0);
+  k1_ = edges_internal::makeKernel(params.sigma1);
   hist_.assign(kHistBins, 0);
 }
 
-void EdgeDetector::smooth(const cv::Mat& gray) {
-  gray.convertTo(f32_, CV_32F);
-  cv::GaussianBlur(f32_, g0_, cv::Size(0, 0), params_.sigma0, params_.sigma0,
-                   cv::BORDER_REPLICATE);
-  cv::GaussianBlur(f32_, g1_, cv::Size(0, 0), params_.sigma1, params_.sigma1,
-                   cv::BORDER_REPLICATE);
-  cv::subtract(g0_, g1_, dog_);
+void EdgeDetector::smooth(const cv::Mat& gray) { blur_.run(gray, k0_, k1_, g0_, dog_); }
+
+namespace {
+
+// Vectorised prefilter of one row: gradient L1 norm (an upper bound of the L2 norm) at
+// least l1_min, and, along the image axis closest to the gradient, a DoG sign change with
+// a neighbour such that the crossing may lie within half a pixel of this one (|DoG| here
+// at most 1.5x the neighbour's: the exact test follows on the few survivors). Branch-free
+// 16-bit arithmetic so that it vectorises.
+TWV_EDGES_MULTIVERSION
+void prefilterRow(const int16_t* __restrict gm, const int16_t* __restrict g,
+                  const int16_t* __restrict gp, const int16_t* __restrict dm,
+                  const int16_t* __restrict d, const int16_t* __restrict dp, int x0, int x1,
+                  uint16_t l1_min, uint8_t* __restrict flags) {
+  auto abs16 = [](int16_t v) {
+    const int16_t s = static_cast<int16_t>(v >> 15);
+    return static_cast<uint16_t>((v ^ s) - s);
+  };
+  for (int x = x0; x < x1; ++x) {
+    const uint16_t ax = abs16(static_cast<int16_t>(g[x + 1] - g[x - 1]));
+    const uint16_t ay = abs16(static_cast<int16_t>(gp[x] - gm[x]));
+    const uint16_t l1 = static_cast<uint16_t>(ax + ay);
+    const int16_t m = static_cast<int16_t>(-static_cast<int16_t>(ax >= ay));  // x axis: all ones
+    const int16_t c = d[x];
+    const int16_t nm = static_cast<int16_t>((d[x - 1] & m) | (dm[x] & ~m));
+    const int16_t np = static_cast<int16_t>((d[x + 1] & m) | (dp[x] & ~m));
+    const uint16_t ac2 = static_cast<uint16_t>(2 * abs16(c));
+    const uint16_t am = abs16(nm), ap = abs16(np);
+    const uint16_t am3 = static_cast<uint16_t>(am + am + am),
+                   ap3 = static_cast<uint16_t>(ap + ap + ap);
+    const int16_t sm = static_cast<int16_t>((c ^ nm) >> 15);  // all ones on a sign change
+    const int16_t sp = static_cast<int16_t>((c ^ np) >> 15);
+    const int16_t ok_m = static_cast<int16_t>(sm & -static_cast<int16_t>(ac2 <= am3));
+    const int16_t ok_p = static_cast<int16_t>(sp & -static_cast<int16_t>(ac2 <= ap3));
+    flags[x] = static_cast<uint8_t>((ok_m | ok_p) & static_cast<int16_t>(l1 >= l1_min));
+  }
 }
+
+}  // namespace
 
 // Root in [0, 1] of the cubic through (-1, q0), (0, q1), (1, q2), (2, q3), given q1 < 0 < q2.
 // The DoG across an edge is odd about its zero crossing but far from linear over +-1 px,
-// so a linear (or plane) fit is biased by up to ~0.08 px; the cubic is not. Safeguarded
-// Newton: steps leaving the bracket fall back to bisection. Also returns the slope there.
+// so a linear (or plane) fit is biased by up to ~0.04-0.08 px; the cubic much less (see
+// the subpixel tests). Also returns the slope of the cubic at the root.
 static inline float cubicRoot(float q0, float q1, float q2, float q3, float* slope) {
   const float c0 = q1;
   const float c1 = -q0 * (1.f / 3.f) - 0.5f * q1 + q2 - q3 * (1.f / 6.f);
   const float c2 = 0.5f * (q0 + q2) - q1;
   const float c3 = (q3 - q0) * (1.f / 6.f) + 0.5f * (q1 - q2);
-  float lo = 0.f, hi = 1.f;
-  float t = q1 / (q1 - q2);
-  float d = q2 - q1;
-  for (int it = 0; it < 4; ++it) {
+  // The linear guess is within a few hundredths of a pixel of the root: two Newton steps
+  // converge; a step that leaves [0, 1] (a non-monotonic noisy cubic) keeps the guess.
+  const float t_lin = q1 / (q1 - q2);
+  float t = t_lin;
+  for (int it = 0; it < 2; ++it) {
     const float f = c0 + t * (c1 + t * (c2 + t * c3));
-    d = c1 + t * (2.f * c2 + 3.f * t * c3);
-    if (f < 0.f) lo = t; else hi = t;
-    float tn = d > 0.f ? t - f / d : 0.5f * (lo + hi);
-    if (!(tn >= lo && tn <= hi)) tn = 0.5f * (lo + hi);
-    t = tn;
+    const float d = c1 + t * (2.f * c2 + 3.f * t * c3);
+    if (!(d > 0.f)) break;
+    t -= f / d;
   }
+  if (!(t >= 0.f && t <= 1.f)) t = t_lin;
   *slope = c1 + t * (2.f * c2 + 3.f * t * c3);
   return t;
 }
@@ -81,59 +143,85 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   raw_.clear();
   std::fill(hist_.begin(), hist_.end(), 0u);
   const float th = static_cast<float>(threshold_);
-  hist_lo_ = std::max(static_cast<float>(params_.min_threshold), th / kHistSpan);
-  const float hist_hi = std::max(hist_lo_ * 1.01f, th * kHistSpan);
-  hist_log_scale_ = kHistBins / std::log(hist_hi / hist_lo_);
-  const float lo2 = hist_lo_ * hist_lo_;
-  const float th2 = th * th;
-  const float slope_ratio = static_cast<float>(params_.dog_slope_ratio);
+  const float lo =
+      std::min(th, std::max(static_cast<float>(params_.min_threshold), th / kHistSpan));
+  hist_lo_ = lo;
+  const float lo2 = (lo * kGradUnit) * (lo * kGradUnit);
+  const float th2 = (th * kGradUnit) * (th * kGradUnit);
+  const uint32_t lo2_bits = floatBits(lo2);
+  const auto l1_bound = [](float v) {
+    return static_cast<uint16_t>(std::min(65535.f, std::floor(v * kGradUnit)));
+  };
+  const uint16_t lo_l1 = l1_bound(lo), th_l1 = l1_bound(th);
+  const float slope_ratio =
+      static_cast<float>(params_.dog_slope_ratio) * (edges_internal::kBlurScale / kGradUnit);
   const int stride = static_cast<int>(dog_.step1());
-  int candidates = 0;
+  flags_.assign(static_cast<size_t>(width + 7) / 8 * 8, 0);  // whole 8-byte words
+  int candidates = 0, flagged = 0;
   for (int y = 2; y + 2 < height; ++y) {
-    const float* gm = g0_.ptr<float>(y - 1);
-    const float* g = g0_.ptr<float>(y);
-    const float* gp = g0_.ptr<float>(y + 1);
-    const float* d = dog_.ptr<float>(y);
-    for (int x = 2; x + 2 < width; ++x) {
-      const float gx = 0.5f * (g[x + 1] - g[x - 1]);
-      const float gy = 0.5f * (gp[x] - gm[x]);
-      const float n2 = gx * gx + gy * gy;
-      if (n2 < lo2) continue;
-      const bool along_x = std::abs(gx) >= std::abs(gy);
-      const float g_axis = along_x ? gx : gy;
-      const int step = along_x ? 1 : stride;
-      const float sgn = g_axis > 0.f ? 1.f : -1.f;
-      const float* c = d + x;
-      const float f0 = sgn * c[0];
-      float t, slope_axis;
-      if (f0 < 0.f) {
-        const float fp = sgn * c[step];
-        if (fp <= 0.f) continue;
-        t = cubicRoot(sgn * c[-step], f0, fp, sgn * c[2 * step], &slope_axis);
-        if (t > 0.5f) continue;
-      } else {
-        const float fm = sgn * c[-step];
-        if (fm >= 0.f) continue;
-        t = cubicRoot(sgn * c[-2 * step], fm, f0, sgn * c[step], &slope_axis) - 1.f;
-        if (t <= -0.5f) continue;
+    const bool sampled = (y % kSubRows) == 0;
+    const float min_n2 = sampled ? lo2 : th2;
+    const int16_t* gm = g0_.ptr<int16_t>(y - 1);
+    const int16_t* g = g0_.ptr<int16_t>(y);
+    const int16_t* gp = g0_.ptr<int16_t>(y + 1);
+    const int16_t* d = dog_.ptr<int16_t>(y);
+    prefilterRow(gm, g, gp, dog_.ptr<int16_t>(y - 1), d, dog_.ptr<int16_t>(y + 1), 2, width - 2,
+                 sampled ? lo_l1 : th_l1, flags_.data());
+    const uint8_t* fl = flags_.data();
+    for (int wx = 0; wx < width; wx += 8) {  // flags are 0/1 bytes: visit set ones only
+      uint64_t word;
+      std::memcpy(&word, fl + wx, sizeof(word));
+      while (word != 0) {
+        const int x = wx + (__builtin_ctzll(word) >> 3);
+        word &= word - 1;
+        ++flagged;
+        const float gx = static_cast<float>(g[x + 1] - g[x - 1]);
+        const float gy = static_cast<float>(gp[x] - gm[x]);
+        const float n2 = gx * gx + gy * gy;
+        if (n2 < min_n2) continue;
+        const bool along_x = std::abs(gx) >= std::abs(gy);
+        const float g_axis = along_x ? gx : gy;
+        const int step = along_x ? 1 : stride;
+        const float sgn = g_axis > 0.f ? 1.f : -1.f;
+        const int16_t* c = d + x;
+        const float f0 = sgn * c[0];
+        float t, slope_axis;
+        if (f0 < 0.f) {
+          const float fp = sgn * c[step];
+          if (fp <= 0.f) continue;
+          t = cubicRoot(sgn * c[-step], f0, fp, sgn * c[2 * step], &slope_axis);
+          if (t > 0.5f) continue;
+        } else {
+          const float fm = sgn * c[-step];
+          if (fm >= 0.f) continue;
+          t = cubicRoot(sgn * c[-2 * step], fm, f0, sgn * c[step], &slope_axis) - 1.f;
+          if (t <= -0.5f) continue;
+        }
+        const float norm_s = std::sqrt(n2);  // gradient norm in kGradUnit
+        const float inv = 1.f / norm_s;
+        const float nx = gx * inv, ny = gy * inv;
+        const float cos_axis = std::abs(along_x ? nx : ny);
+        // Slope along the axis = slope across the edge * cos(angle to the axis).
+        if (slope_axis <= slope_ratio * norm_s * cos_axis) continue;
+        const bool above = n2 >= th2;
+        if (sampled || above) {
+          ++candidates;
+          const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
+          hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] +=
+              above ? 1 : kSubRows;
+        }
+        if (!above) continue;
+        // Crossing at distance t along the axis; its distance along the gradient is t*cos.
+        const float dist = sgn * t * cos_axis;
+        constexpr float kInvGrad = 1.f / kGradUnit;
+        raw_.push_back(Candidate{x + dist * nx, y + dist * ny, nx, ny, gx * kInvGrad, gy * kInvGrad,
+                                 norm_s * kInvGrad, c[0] * (1.f / edges_internal::kBlurScale),
+                                 y * width + x});
       }
-      const float norm = std::sqrt(n2);
-      const float inv = 1.f / norm;
-      const float nx = gx * inv, ny = gy * inv;
-      const float cos_axis = std::abs(along_x ? nx : ny);
-      // Slope along the axis = slope across the edge * cos(angle to the axis).
-      if (slope_axis <= slope_ratio * norm * cos_axis) continue;
-      ++candidates;
-      const int bin = static_cast<int>(std::log(norm / hist_lo_) * hist_log_scale_);
-      ++hist_[std::min(std::max(bin, 0), kHistBins - 1)];
-      if (n2 < th2) continue;
-      // Crossing at distance t along the axis; its distance along the gradient is t*cos.
-      const float dist = sgn * t * cos_axis;
-      raw_.push_back(
-          Candidate{x + dist * nx, y + dist * ny, gx, gy, norm, c[0], y * width + x});
     }
   }
   stats_.candidates = candidates;
+  stats_.prefiltered = flagged;
 }
 
 // Picks the threshold that would have given the target count on this frame (from the
@@ -142,6 +230,7 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
 // by the span, so a big change converges geometrically.
 void EdgeDetector::updateController() {
   const int target = stats_.target_points;
+  const float lo2 = (hist_lo_ * kGradUnit) * (hist_lo_ * kGradUnit);
   double wanted = hist_lo_;
   if (target > 0) {
     uint32_t acc = 0;
@@ -151,10 +240,11 @@ void EdgeDetector::updateController() {
       if (acc >= static_cast<uint32_t>(target)) break;
     }
     if (bin >= 0) {
-      // Interpolate inside the bin (log scale) for a smooth response.
-      const double over = acc - target;
+      // Interpolate inside the bin for a smooth response.
+      const double over = static_cast<double>(acc) - target;
       const double frac = hist_[bin] > 0 ? over / hist_[bin] : 0.0;
-      wanted = hist_lo_ * std::exp((bin + frac) / hist_log_scale_);
+      const double bits = floatBits(lo2) + (bin + frac) * (1u << kHistShift);
+      wanted = std::sqrt(bitsFloat(static_cast<uint32_t>(std::min(bits, 2.1e9)))) / kGradUnit;
     }
   }
   const double gain = std::min(std::max(params_.controller_gain, 0.0), 1.0);
@@ -183,13 +273,13 @@ void EdgeDetector::link(int width) {
   constexpr float kMaxPerp = 1.0f;  // px, distance of a link target from the tangent line
   for (int i = 0; i < n; ++i) {
     const Candidate& p = raw_[i];
-    const float nx = p.gx / p.norm, ny = p.gy / p.norm;
+    const float nx = p.nx, ny = p.ny;
     const float tx = -ny, ty = nx;
-    const int px = p.pix % width, py = p.pix / width;
+    const int py = p.pix / width, px = p.pix - py * width;
     // Returns along-tangent distance if j is an acceptable link target, else 0.
     auto accept = [&](int j, float* perp_out) -> float {
       const Candidate& q = raw_[j];
-      if ((p.gx * q.gx + p.gy * q.gy) < cos_max * p.norm * q.norm) return 0.f;
+      if (nx * q.nx + ny * q.ny < cos_max) return 0.f;
       const float dx = q.x - p.x, dy = q.y - p.y;
       const float perp = std::abs(dx * nx + dy * ny);
       if (perp > kMaxPerp) return 0.f;
@@ -416,7 +506,8 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   out.index.assign(static_cast<size_t>(w) * h, -1);
   stats_ = EdgeStats();
   stats_.threshold = threshold_;
-  stats_.target_points = static_cast<int>(std::lround(params_.target_points * (double(w) * h) / kRefArea));
+  stats_.target_points =
+      static_cast<int>(std::lround(params_.target_points * (double(w) * h) / kRefArea));
   if (w < 3 || h < 3) {
     stats_.next_threshold = threshold_;
     stats_.total_ms = total.ms();
@@ -433,7 +524,8 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   stats_.detect_ms = sw.ms();
 
   sw.restart();
-  if (raw_index_.size() != static_cast<size_t>(w) * h) raw_index_.assign(static_cast<size_t>(w) * h, -1);
+  if (raw_index_.size() != static_cast<size_t>(w) * h)
+    raw_index_.assign(static_cast<size_t>(w) * h, -1);
   for (size_t i = 0; i < raw_.size(); ++i) raw_index_[raw_[i].pix] = static_cast<int>(i);
   link(w);
   buildChainsAndFilter(out);

@@ -96,7 +96,8 @@ TEST(EdgeDetector, StepEdgeSubpixelAccuracy) {
       s.add(u);
     }
     ASSERT_GT(s.n, 100);
-    std::printf("step angle %.0f: rms %.4f bias %.4f n %d\n", angle_deg, s.rmsAbout(0.0), s.mean(), s.n);
+    std::printf("step angle %.0f: rms %.4f bias %.4f n %d\n", angle_deg, s.rmsAbout(0.0), s.mean(),
+                s.n);
     EXPECT_LE(s.rmsAbout(0.0), 0.05) << "angle " << angle_deg << " bias " << s.mean();
   }
 }
@@ -125,7 +126,9 @@ TEST(EdgeDetector, ThinDarkLineBothEdgesSubpixel) {
     // By symmetry the two zero crossings straddle the true centre line; each side is a
     // straight line parallel to it (the DoG places it at a width-dependent offset).
     const double half = 0.5 * (pos.mean() - neg.mean());
-    std::printf("width %.1f: half %.3f centre %.4f rms %.4f %.4f n %d %d\n", width, half, 0.5 * (pos.mean() + neg.mean()), neg.rmsAbout(-half), pos.rmsAbout(half), neg.n, pos.n);
+    std::printf("width %.1f: half %.3f centre %.4f rms %.4f %.4f n %d %d\n", width, half,
+                0.5 * (pos.mean() + neg.mean()), neg.rmsAbout(-half), pos.rmsAbout(half), neg.n,
+                pos.n);
     EXPECT_LE(std::abs(0.5 * (pos.mean() + neg.mean())), 0.05) << "width " << width;
     EXPECT_LE(neg.rmsAbout(-half), 0.05) << "width " << width;
     EXPECT_LE(pos.rmsAbout(half), 0.05) << "width " << width;
@@ -245,7 +248,9 @@ TEST(EdgeDetector, WireCandidateLabel) {
   const int w = 240, h = 180;
   // A long thin dark line is a candidate, a long step edge is not.
   cv::Mat scene = stepEdge(w, h, 0.0, 60.3, 90, 150);
-  const cv::Mat line = thinLine(w, h, 100 * kPi / 180.0, std::sin(100 * kPi / 180.0) * 90 + std::cos(100 * kPi / 180.0) * 150, 2.0, 0, -80);
+  const cv::Mat line =
+      thinLine(w, h, 100 * kPi / 180.0,
+               std::sin(100 * kPi / 180.0) * 90 + std::cos(100 * kPi / 180.0) * 150, 2.0, 0, -80);
   scene += line;
   const cv::Mat img = toGray8(scene, 2.0);
   EdgeDetector det;

@@ -13,56 +13,69 @@
 #include <vector>
 
 #include "thin_wire_vo/core/common/edge_map.h"
+#include "thin_wire_vo/core/edges/fixed_blur.h"
 
 namespace twv {
 
 struct EdgeParams {
-  double sigma0 = 1.0;              // px, fine Gaussian (gradient is taken on this scale)
-  double sigma1 = 1.6;              // px, coarse Gaussian of the DoG
-  int target_points = 6000;         // points the threshold controller aims for at 752x480 (scaled by image area)
-  double initial_threshold = 8.0;   // grey/px, starting gradient-norm threshold
-  double min_threshold = 1.0;       // grey/px, controller lower bound
-  double max_threshold = 200.0;     // grey/px, controller upper bound
-  double controller_gain = 0.5;     // 0..1, fraction of the log-error corrected per frame
-  double dog_slope_ratio = 0.05;    // min |DoG slope| relative to gradient norm (rejects flat zero crossings)
-  double max_link_distance = 3.0;   // px, search range along the tangent when linking
-  double link_max_angle_deg = 30.0; // deg, max gradient-direction difference of linked points
-  int min_chain_length = 10;        // points; shorter chains are removed
+  double sigma0 = 1.0;  // px, fine Gaussian (gradient is taken on this scale)
+  double sigma1 = 1.6;  // px, coarse Gaussian of the DoG
+  int target_points =
+      6000;  // points the threshold controller aims for at 752x480 (scaled by image area)
+  double initial_threshold = 8.0;  // grey/px, starting gradient-norm threshold
+  double min_threshold = 1.0;      // grey/px, controller lower bound
+  double max_threshold = 200.0;    // grey/px, controller upper bound
+  double controller_gain = 0.5;    // 0..1, fraction of the log-error corrected per frame
+  double dog_slope_ratio =
+      0.05;  // min |DoG slope| relative to gradient norm (rejects flat zero crossings)
+  double max_link_distance = 3.0;    // px, search range along the tangent when linking
+  double link_max_angle_deg = 30.0;  // deg, max gradient-direction difference of linked points
+  int min_chain_length = 10;         // points; shorter chains are removed
   // 2D wire-candidate label
-  double wire_min_length_px = 40.0;     // px, minimal chain arc length
-  double wire_max_curvature = 0.08;     // 1/px, max mean absolute curvature
-  double wire_max_ridge_width_px = 6.0; // px, max distance to the opposite-polarity partner edge
-  double wire_min_pair_fraction = 0.6;  // fraction of chain points that need a partner
+  double wire_min_length_px = 40.0;      // px, minimal chain arc length
+  double wire_max_curvature = 0.08;      // 1/px, max mean absolute curvature
+  double wire_max_ridge_width_px = 6.0;  // px, max distance to the opposite-polarity partner edge
+  double wire_min_pair_fraction = 0.6;   // fraction of chain points that need a partner
 
   template <class V>
   void visit(V& v) {
     v("sigma0", sigma0, "px, fine Gaussian sigma; the gradient is taken on this scale");
     v("sigma1", sigma1, "px, coarse Gaussian sigma of the difference of Gaussians");
-    v("target_points", target_points, "edge points the threshold controller holds (at 752x480; scaled with image area)");
+    v("target_points", target_points,
+      "edge points the threshold controller holds (at 752x480; scaled with image area)");
     v("initial_threshold", initial_threshold, "grey/px, starting gradient-norm threshold");
     v("min_threshold", min_threshold, "grey/px, lower bound of the automatic threshold");
     v("max_threshold", max_threshold, "grey/px, upper bound of the automatic threshold");
-    v("controller_gain", controller_gain, "0..1, fraction of the log point-count error corrected per frame");
-    v("dog_slope_ratio", dog_slope_ratio, "minimal DoG slope across the edge relative to the gradient norm");
-    v("max_link_distance", max_link_distance, "px, search range along the edge tangent when linking");
-    v("link_max_angle_deg", link_max_angle_deg, "deg, max gradient-direction difference of linked points");
-    v("min_chain_length", min_chain_length, "points; chains shorter than this are removed (small-component filter)");
+    v("controller_gain", controller_gain,
+      "0..1, fraction of the log point-count error corrected per frame");
+    v("dog_slope_ratio", dog_slope_ratio,
+      "minimal DoG slope across the edge relative to the gradient norm");
+    v("max_link_distance", max_link_distance,
+      "px, search range along the edge tangent when linking");
+    v("link_max_angle_deg", link_max_angle_deg,
+      "deg, max gradient-direction difference of linked points");
+    v("min_chain_length", min_chain_length,
+      "points; chains shorter than this are removed (small-component filter)");
     v("wire_min_length_px", wire_min_length_px, "px, minimal arc length of a 2D wire candidate");
-    v("wire_max_curvature", wire_max_curvature, "1/px, max mean absolute curvature of a wire candidate");
-    v("wire_max_ridge_width_px", wire_max_ridge_width_px, "px, max width of a wire ridge (distance to the opposite-polarity edge)");
-    v("wire_min_pair_fraction", wire_min_pair_fraction, "fraction of a candidate's points that must have an opposite-polarity partner");
+    v("wire_max_curvature", wire_max_curvature,
+      "1/px, max mean absolute curvature of a wire candidate");
+    v("wire_max_ridge_width_px", wire_max_ridge_width_px,
+      "px, max width of a wire ridge (distance to the opposite-polarity edge)");
+    v("wire_min_pair_fraction", wire_min_pair_fraction,
+      "fraction of a candidate's points that must have an opposite-polarity partner");
   }
 };
 
 struct EdgeStats {
-  int candidates = 0;       // zero crossings passing the slope test above the histogram floor
-  int raw_points = 0;       // above the threshold, before filtering (what the controller holds)
-  int target_points = 0;    // controller target for this image size
-  int kept_points = 0;      // after small-component filtering
+  int prefiltered = 0;    // pixels passing the vectorised prefilter (evaluated exactly)
+  int candidates = 0;     // zero crossings passing the slope test above the histogram floor
+  int raw_points = 0;     // above the threshold, before filtering (what the controller holds)
+  int target_points = 0;  // controller target for this image size
+  int kept_points = 0;    // after small-component filtering
   int chains = 0;
   int wire_candidate_chains = 0;
   int wire_candidate_points = 0;
-  double threshold = 0.0;   // grey/px, threshold used on this frame
+  double threshold = 0.0;       // grey/px, threshold used on this frame
   double next_threshold = 0.0;  // grey/px, threshold chosen for the next frame
   double dog_ms = 0, detect_ms = 0, link_ms = 0, label_ms = 0, total_ms = 0;  // ms
 };
@@ -83,11 +96,12 @@ class EdgeDetector {
 
  private:
   struct Candidate {
-    float x, y;      // subpixel position, px
-    float gx, gy;    // gradient, grey/px
-    float norm;      // grey/px
-    float dog;       // DoG at the pixel centre
-    int pix;         // linear pixel index
+    float x, y;    // subpixel position, px
+    float nx, ny;  // unit gradient direction
+    float gx, gy;  // gradient, grey/px
+    float norm;    // grey/px
+    float dog;     // DoG at the pixel centre
+    int pix;       // linear pixel index
   };
 
   void smooth(const cv::Mat& gray);
@@ -100,20 +114,23 @@ class EdgeDetector {
   EdgeParams params_;
   EdgeStats stats_;
   double threshold_;
-  float hist_lo_ = 0.f, hist_log_scale_ = 0.f;  // controller histogram mapping
+  float hist_lo_ = 0.f;  // grey/px, gradient norm of the first controller histogram bin
 
   // Work buffers, reused across frames.
-  cv::Mat f32_, g0_, g1_, dog_;
-  std::vector<Candidate> raw_;     // points above threshold, raster order
-  std::vector<int> raw_index_;     // width*height, raw id or -1 (only raw pixels are set)
-  std::vector<int> fwd_, bwd_;     // link search results per raw point
-  std::vector<int> next_, prev_;   // mutual links per raw point
-  std::vector<int> chain_of_;      // chain per raw point during traversal
-  std::vector<int> order_;         // raw ids in output order
-  std::vector<int> new_id_;        // raw id -> output id
-  std::vector<uint32_t> hist_;     // gradient-norm histogram of candidates (log bins)
-  std::vector<float> theta_;       // per output point normal angle (labelling)
-  std::vector<uint8_t> partner_;   // per output point: has an opposite-polarity partner
+  edges_internal::FixedKernel k0_, k1_;
+  edges_internal::DualBlur blur_;
+  cv::Mat g0_, dog_;              // CV_16SC1, kBlurScale units per grey level
+  std::vector<uint8_t> flags_;    // per-row prefilter result
+  std::vector<Candidate> raw_;    // points above threshold, raster order
+  std::vector<int> raw_index_;    // width*height, raw id or -1 (only raw pixels are set)
+  std::vector<int> fwd_, bwd_;    // link search results per raw point
+  std::vector<int> next_, prev_;  // mutual links per raw point
+  std::vector<int> chain_of_;     // chain per raw point during traversal
+  std::vector<int> order_;        // raw ids in output order
+  std::vector<int> new_id_;       // raw id -> output id
+  std::vector<uint32_t> hist_;    // gradient-norm histogram of candidates (log bins)
+  std::vector<float> theta_;      // per output point normal angle (labelling)
+  std::vector<uint8_t> partner_;  // per output point: has an opposite-polarity partner
 };
 
 }  // namespace twv
