@@ -123,6 +123,8 @@ bool toMono8(const cv::Mat& src, const std::string& encoding, cv::Mat* gray, cv:
     return false;
   }
   const bool rgb_order = encoding.rfind("rgb", 0) == 0;
+  // Always fresh buffers: a consumer may still hold the previous frame's Mat.
+  gray->release();
   if (color) color->release();
   switch (src.type()) {
     case CV_8UC1:

@@ -86,12 +86,14 @@ bool FolderReader::next(DatasetEvent* ev) {
     }
     ++frame_pos_;
     const bool first_time = !reported_[f.index];
-    cv::Mat raw = cv::imread(f.path, cv::IMREAD_UNCHANGED);
+    std::error_code ec;
+    const bool exists = fs::is_regular_file(f.path, ec);
+    cv::Mat raw;
+    if (exists) raw = cv::imread(f.path, cv::IMREAD_UNCHANGED);
     std::string problem, err;
     int* counter = nullptr;
     if (raw.empty()) {
-      std::error_code ec;
-      if (!fs::exists(f.path, ec)) {
+      if (!exists) {
         problem = "missing frame " + f.path + " (skipped)";
         counter = &stats_.frames_missing;
       } else {
@@ -171,8 +173,7 @@ bool EurocReader::open(const std::string& path, const DatasetOptions& opts, std:
   stats_.frames_duplicate = rep.duplicates;
   stats_.frames_listed = static_cast<int>(rows.size());
   for (size_t i = 0; i < rows.size(); ++i)
-    frames_.push_back({static_cast<double>(rows[i].stamp_ns / 1000000000) +
-                           static_cast<double>(rows[i].stamp_ns % 1000000000) * 1e-9,
+    frames_.push_back({static_cast<double>(rawToSeconds(rows[i].stamp_ns, TimeUnit::kNs)),
                        (cam0 / "data" / rows[i].filename).string(), static_cast<int>(i)});
 
   const fs::path imu0 = fs::path(root) / "imu0";
@@ -340,10 +341,9 @@ bool PhoneReader::open(const std::string& path, const DatasetOptions& opts, std:
   std::vector<long double> sorted;
   for (size_t i : order) sorted.push_back(raw[i]);
   const TimeUnit unit = resolveTimeUnit(sorted, any_frac, 1e-3, 5.0);
-  const long double scale = timeUnitToSeconds(unit);
   stats_.frames_listed = static_cast<int>(names.size());
   for (size_t k = 0; k < order.size(); ++k) {
-    const double t = static_cast<double>(raw[order[k]] * scale);
+    const double t = static_cast<double>(rawToSeconds(raw[order[k]], unit));
     if (!frames_.empty() && frames_.back().t == t) {
       ++stats_.frames_duplicate;
       warn("frames " + fs::path(frames_.back().path).filename().string() + " and " +

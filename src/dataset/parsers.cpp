@@ -108,6 +108,8 @@ bool prepareYaml(const std::string& text, YAML::Node* root, std::string* error) 
   return true;
 }
 
+YAML::Node child(const YAML::Node& n, const char* key);
+
 bool scalarToDouble(const YAML::Node& n, double* v) {
   if (!n.IsScalar()) return false;
   long double x;
@@ -121,12 +123,9 @@ bool scalarToDouble(const YAML::Node& n, double* v) {
 bool readNumbers(const YAML::Node& n, std::vector<double>* out) {
   out->clear();
   if (!n.IsDefined() || n.IsNull()) return false;
-  YAML::Node seq = n;
-  if (n.IsMap()) {
-    if (!n["data"]) return false;
-    seq = n["data"];
-  }
-  if (!seq.IsSequence()) return false;
+  // (No Node assignment: in yaml-cpp it would overwrite the referenced node's content.)
+  const YAML::Node seq = n.IsMap() ? child(n, "data") : n;
+  if (!seq.IsDefined() || !seq.IsSequence()) return false;
   for (const YAML::Node& e : seq) {
     if (e.IsSequence()) {
       for (const YAML::Node& e2 : e) {
@@ -155,10 +154,13 @@ std::string readString(const YAML::Node& n) {
   return "";
 }
 
+// A missing key gives an Undefined node (yaml-cpp's own result for a missing key is an
+// invalid node whose accessors throw). operator[] on a const node never inserts.
 YAML::Node child(const YAML::Node& n, const char* key) {
-  if (!n.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-  // operator[] on a const node never inserts.
-  return n[key];
+  if (!n.IsDefined() || !n.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+  const YAML::Node c = n[key];
+  if (!c.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
+  return c;
 }
 
 // Tokens of a column name: split at non-alphanumerics and lower->upper case changes.
@@ -206,6 +208,15 @@ TimeUnit unitFromTokens(const std::vector<std::string>& toks) {
 void ParseReport::add(const std::string& where, int line, const std::string& msg) {
   if (issues.size() < kMaxIssues)
     issues.push_back(where + ":" + std::to_string(line) + ": " + msg);
+}
+
+long double rawToSeconds(long double raw, TimeUnit u) {
+  switch (u) {
+    case TimeUnit::kNs: return raw / 1e9L;
+    case TimeUnit::kUs: return raw / 1e6L;
+    case TimeUnit::kMs: return raw / 1e3L;
+    default: return raw;
+  }
 }
 
 double timeUnitToSeconds(TimeUnit u) {
@@ -260,10 +271,17 @@ TimeUnit resolveTimeUnit(const std::vector<long double>& raw, bool any_fraction,
   if (!dt.empty()) {
     std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
     const long double med = dt[dt.size() / 2];
+    // Among the units with a plausible spacing prefer one that also puts the stamps in
+    // 2001..2096 (epoch clocks); else the finest (clocks since boot).
+    TimeUnit first = TimeUnit::kAuto;
     for (TimeUnit u : units) {
-      const double s = static_cast<double>(med) * timeUnitToSeconds(u);
-      if (s >= min_dt_s && s <= max_dt_s) return u;
+      const double s = static_cast<double>(rawToSeconds(med, u));
+      if (s < min_dt_s || s > max_dt_s) continue;
+      const double t = static_cast<double>(rawToSeconds(raw.front(), u));
+      if (t >= 1e9 && t <= 4e9) return u;
+      if (first == TimeUnit::kAuto) first = u;
     }
+    if (first != TimeUnit::kAuto) return first;
   }
   // One sample or implausible spacing: judge by magnitude as if epoch-based (2001+).
   const long double v = raw.empty() ? 0 : std::fabs(raw.front());
@@ -632,8 +650,6 @@ bool parseImuCsv(const std::string& text, const std::string& where, std::vector<
     unit = resolveTimeUnit(ts, any_fraction, 1e-4, 0.5);
   }
   if (layout_out) layout_out->time_unit = unit;
-  const long double scale = timeUnitToSeconds(unit);
-
   std::vector<std::pair<ImuSample, int>> samples;
   samples.reserve(raws.size());
   long double prev = -std::numeric_limits<long double>::infinity();
@@ -644,7 +660,7 @@ bool parseImuCsv(const std::string& text, const std::string& where, std::vector<
     }
     prev = std::max(prev, r.t);
     ImuSample s;
-    s.t = static_cast<double>(r.t * scale);
+    s.t = static_cast<double>(rawToSeconds(r.t, unit));
     s.gyro = Eigen::Vector3d(r.v[0], r.v[1], r.v[2]) * L.gyro_to_radps;
     s.accel = Eigen::Vector3d(r.v[3], r.v[4], r.v[5]) * L.accel_to_mps2;
     samples.emplace_back(s, r.line);

@@ -33,6 +33,8 @@ struct ParseReport {
 // for integers, from the spacing of consecutive stamps.
 enum class TimeUnit { kAuto, kS, kMs, kUs, kNs };
 double timeUnitToSeconds(TimeUnit u);
+// Raw stamp -> s by exact division (so ns stamps from different files convert alike).
+long double rawToSeconds(long double raw, TimeUnit u);
 const char* timeUnitName(TimeUnit u);
 
 // Parses a decimal number (integer or floating) exactly enough for ns stamps. false if the
@@ -40,7 +42,8 @@ const char* timeUnitName(TimeUnit u);
 bool parseNumber(const std::string& text, long double* value, bool* had_fraction);
 
 // Resolves kAuto for a column of raw stamps: integers are ns/us/ms/s, whichever makes the
-// median spacing fall into [min_dt_s, max_dt_s]; decimals are seconds.
+// median spacing fall into [min_dt_s, max_dt_s] (preferring one that makes them epoch
+// stamps of 2001..2096); decimals are seconds.
 TimeUnit resolveTimeUnit(const std::vector<long double>& raw, bool any_fraction, double min_dt_s,
                          double max_dt_s);
 
