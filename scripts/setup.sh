@@ -15,6 +15,7 @@ PKGS=(
   python3-rosbag python3-sensor-msgs python3-geometry-msgs python3-nav-msgs python3-std-msgs
   python3-roslaunch python3-rostest python3-rostopic python3-rosnode python3-rosmsg
   python3-rospy python3-numpy python3-yaml python3-matplotlib python3-opencv
+  python3-diagnostic-msgs python3-std-srvs python3-tf2-msgs python3-visualization-msgs
   librostest-dev rosbash
   libeigen3-dev libopencv-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev
 )
