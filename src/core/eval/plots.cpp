@@ -151,9 +151,8 @@ std::string wireLabel(const GtWire& w) {
 }  // namespace
 
 cv::Mat plotTopView(const EvalInput& in, const EvalReport& r) {
-  const int W = 1100, H = 850;
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  if (in.gt.empty()) return img;
+  const int W = 1100;
+  if (in.gt.empty()) return cv::Mat(400, W, CV_8UC3, cv::Scalar(255, 255, 255));
 
   // Bounds: the GT path, widened to keep nearby wires and a moderately wrong estimate.
   double xmin = 1e30, xmax = -1e30, ymin = 1e30, ymax = -1e30;
@@ -174,8 +173,13 @@ cv::Mat plotTopView(const EvalInput& in, const EvalReport& r) {
   for (const auto& q : r.traj.est_aligned) grow(q);
   xmin -= 1; xmax += 1; ymin -= 1; ymax += 1;
 
+  // Image height follows the data's aspect (a long straight walk gives a wide strip), but
+  // leaves room for the legend.
+  const int plot_w = W - 80 - 30;
+  const int plot_h = std::clamp(static_cast<int>(plot_w * (ymax - ymin) / (xmax - xmin)), 320, 850);
+  cv::Mat img(plot_h + 50 + 60, W, CV_8UC3, cv::Scalar(255, 255, 255));
   Axes ax;
-  ax.area = cv::Rect(80, 50, W - 80 - 30, H - 50 - 60);
+  ax.area = cv::Rect(80, 50, plot_w, plot_h);
   // Equal aspect: widen the tighter data range.
   const double ppm = std::min(ax.area.width / (xmax - xmin), ax.area.height / (ymax - ymin));
   const double cx = 0.5 * (xmin + xmax), cy = 0.5 * (ymin + ymax);
@@ -331,13 +335,14 @@ cv::Mat plotAlertTimeline(const EvalInput& in, const EvalReport& r, const WireEv
       any_false = true;
     }
   }
-  lg.items.push_back({dotSwatch(wireColour(0)), "alert associated (wire colour)"});
+  if (r.wires.associated_rows > 0)
+    lg.items.push_back({dotSwatch(wireColour(0)), "alert associated (wire colour)"});
   if (any_false) lg.items.push_back({crossSwatch(kBlack), "false alert"});
   lg.items.push_back({[](cv::Mat& m, cv::Point p) {
                         for (int y = -8; y < 8; y += 6) cv::line(m, p + cv::Point(13, y), p + cv::Point(13, y + 3), kAxis, 2);
                       },
                       "contact; tinted: last " + num(params.recall_lead_s, 1) + " s before it"});
-  if (in.alerts.empty()) text(roi, "no alerts in this run", {roi.cols / 2 - 80, roi.rows / 2}, 0.6, kAxis);
+  if (in.alerts.empty()) text(roi, "no alerts in this run", {20, roi.rows - 20}, 0.6, kAxis);
   lg.draw(img, cv::Point(ax.area.br().x - lg.size().width - 10, ax.area.y + 10));
   return img;
 }
