@@ -1,0 +1,632 @@
+#include "thin_wire_vo/core/wires/wire_stage.h"
+
+#include <algorithm>
+#include <bitset>
+#include <cmath>
+#include <deque>
+#include <sstream>
+
+#include "thin_wire_vo/core/common/timing.h"
+#include "thin_wire_vo/core/wires/wire_fit.h"
+
+namespace twv {
+namespace {
+
+constexpr int kObsSamples = 24;     // curve samples an observation leaves in its track
+constexpr int kGateSamples = 9;     // curve samples used by the merge/association gates
+constexpr int kOutputSamples = 32;  // polyline of a reported wire
+constexpr size_t kMaxTracks = 64;
+constexpr double kIsolationDecay = 0.9;  // per observation, of the behind/same counts
+
+// A group of candidate chains believed to be one wire, fitted in 3D.
+struct Fragment {
+  std::vector<int> points;           // all point ids of its chains
+  std::vector<DepthSample> samples;  // usable depths
+  std::vector<int> sample_points;    // point id of each sample
+  PlaneDepthFit plane;
+  WireCurve curve;
+  std::vector<Eigen::Vector3d> pts_odom;  // back-projected chain points (fitted depth)
+  std::vector<int> pts_point;             // their point ids
+  double range_m = 0.0;    // median depth, m
+  double rel_sigma = 0.0;  // relative depth sigma of the fit at the median point
+  int behind = 0, same = 0;  // isolation evidence (background edges behind / on the same surface)
+};
+
+struct ObsRecord {
+  double stamp = 0.0;
+  double weight = 0.0;  // 1/m^2
+  std::vector<Eigen::Vector3d> samples;
+};
+
+struct Track {
+  uint32_t id = 0;
+  Eigen::Matrix3d R_odom_model = Eigen::Matrix3d::Identity();
+  WireCurve curve;
+  std::deque<ObsRecord> obs;
+  uint32_t hits = 0;  // bit i: observed i frames ago
+  double last_seen = 0.0, last_out_of_view = -1e300;
+  double iso_behind = 0.0, iso_same = 0.0;
+  double rel_sigma = 1.0, range_m = 0.0;
+  bool confirmed_once = false, confirmed = false;
+  bool observed_now = false;
+  std::vector<int> frame_points;  // point ids observed this frame (labelling)
+  AlertStateMachine alert;
+  HazardGeometry geo;
+
+  double isolationScore() const { return (iso_behind + 1.0) / (iso_behind + iso_same + 2.0); }
+  int recentHits(int window) const {
+    const int w = std::min(std::max(window, 1), 31);
+    return static_cast<int>(std::bitset<32>(hits & ((1u << w) - 1u)).count());
+  }
+};
+
+double medianOf(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  return v[mid];
+}
+
+double cosDeg(double deg) { return std::cos(deg * M_PI / 180.0); }
+
+}  // namespace
+
+bool checkWireParams(const WireParams& p, std::string* error) {
+  std::ostringstream e;
+  auto positive = [&](const char* name, double v) {
+    if (!(v > 0.0) && e.tellp() == 0) e << "wires/" << name << " must be > 0 (got " << v << ")";
+  };
+  auto nonneg = [&](const char* name, double v) {
+    if (!(v >= 0.0) && e.tellp() == 0) e << "wires/" << name << " must be >= 0 (got " << v << ")";
+  };
+  positive("max_rel_inv_depth_sigma", p.max_rel_inv_depth_sigma);
+  positive("min_depth_m", p.min_depth_m);
+  positive("outlier_sigma", p.outlier_sigma);
+  positive("max_residual_scale", p.max_residual_scale);
+  positive("depth_correlation_points", p.depth_correlation_points);
+  positive("max_slope_deg", p.max_slope_deg);
+  positive("isolation_sample_step", p.isolation_sample_step);
+  positive("track_memory_s", p.track_memory_s);
+  positive("track_max_observations", p.track_max_observations);
+  positive("corridor_half_width_m", p.corridor_half_width_m);
+  positive("alert_window", p.alert_window);
+  positive("confirm_window", p.confirm_window);
+  nonneg("min_matches", p.min_matches);
+  nonneg("corridor_margin_m", p.corridor_margin_m);
+  nonneg("height_margin_m", p.height_margin_m);
+  nonneg("alert_hold_s", p.alert_hold_s);
+  nonneg("isolation_exclude_px", p.isolation_exclude_px);
+  if (e.tellp() == 0) {
+    if (!(p.max_depth_m > p.min_depth_m)) e << "wires/max_depth_m must exceed wires/min_depth_m";
+    else if (p.min_fit_points < 4) e << "wires/min_fit_points must be >= 4";
+    else if (!(p.torso_min_height_m < p.head_min_height_m && p.head_min_height_m < p.head_max_height_m))
+      e << "wires: need torso_min_height_m < head_min_height_m < head_max_height_m";
+    else if (p.confirm_hits > p.confirm_window || p.confirm_window > 31)
+      e << "wires: need confirm_hits <= confirm_window <= 31";
+    else if (p.alert_start_hits > p.alert_window || p.alert_window > 31)
+      e << "wires: need alert_start_hits <= alert_window <= 31";
+    else if (!(p.min_inlier_fraction >= 0.0 && p.min_inlier_fraction <= 1.0))
+      e << "wires/min_inlier_fraction must be in [0, 1]";
+    else if (p.isolation_search_px <= p.isolation_exclude_px)
+      e << "wires/isolation_search_px must exceed wires/isolation_exclude_px";
+  }
+  if (e.tellp() == 0) return true;
+  if (error) *error = e.str();
+  return false;
+}
+
+struct WireStage::Impl {
+  explicit Impl(const WireParams& p) : params(p) {}
+
+  WireParams params;
+  std::vector<Track> tracks;
+  uint32_t next_id = 1;
+  double last_stamp = std::numeric_limits<double>::quiet_NaN();
+  bool last_gravity = false;
+  Eigen::Vector3d v_filtered = Eigen::Vector3d::Zero();
+  bool have_v = false;
+  WalkingFrame walk;
+  bool have_walk = false;
+
+  // Per-frame context.
+  const WireFrameInput* in = nullptr;
+  const CameraModel* cam = nullptr;
+  EdgeMap* edges = nullptr;
+  Eigen::Matrix3d R_odom_model_now = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d up_cam = Eigen::Vector3d::UnitZ();
+  double ground_z = 0.0;
+  WireStageStats* stats = nullptr;
+
+  // Scratch (reused).
+  std::vector<std::pair<int, int>> cand;  // (chain, point)
+  std::vector<double> wbuf;
+
+  void resetTracks() {
+    tracks.clear();
+    have_v = false;
+    have_walk = false;
+  }
+
+  bool usableDepth(const EdgePoint& e, double max_rel, double* rho, double* sig) const {
+    if (e.matches < params.min_matches) return false;
+    const double r = e.inv_depth * in->inv_depth_scale;
+    const double s = e.inv_depth_sigma * in->inv_depth_scale;
+    if (!std::isfinite(r) || !std::isfinite(s) || !(r > 0.0) || !(s > 0.0)) return false;
+    if (s > max_rel * r) return false;
+    const double z = 1.0 / r;
+    if (z < params.min_depth_m || z > params.max_depth_m) return false;
+    *rho = r;
+    *sig = s;
+    return true;
+  }
+
+  Eigen::Vector3d rayOf(const EdgePoint& e) const {
+    const Eigen::Vector2d xn = cam->pixelToNormalized(e.pos_undist_px.cast<double>());
+    return {xn.x(), xn.y(), 1.0};
+  }
+
+  // Plane fit, back-projection, curve fit and the shape tests of a fragment whose points
+  // and samples are set. Returns false (and counts why) if it is not a wire-like curve.
+  bool build(Fragment* f, bool count) {
+    const WireParams& p = params;
+    const bool vertical = in->gravity_known;
+    if (!fitPlaneInverseDepth(f->samples, vertical ? &up_cam : nullptr, p.outlier_sigma,
+                              p.depth_correlation_points, &f->plane) ||
+        f->plane.inliers < p.min_inlier_fraction * f->plane.used ||
+        f->plane.residual_scale > p.max_residual_scale) {
+      if (count) ++stats->rejected_shape;
+      return false;
+    }
+    // Outliers are not part of the wire; every other chain point gets the fitted depth.
+    std::vector<int> outliers;
+    for (size_t i = 0; i < f->samples.size(); ++i)
+      if (!f->plane.inlier[i]) outliers.push_back(f->sample_points[i]);
+    std::sort(outliers.begin(), outliers.end());
+    const Eigen::Isometry3d& T = in->T_odom_cam;
+    f->pts_odom.clear();
+    f->pts_point.clear();
+    std::vector<double> depth;
+    depth.reserve(f->points.size());
+    for (int pid : f->points) {
+      if (std::binary_search(outliers.begin(), outliers.end(), pid)) continue;
+      const Eigen::Vector3d ray = rayOf(edges->points[pid]);
+      const double rho = f->plane.rho(ray);
+      if (!(rho > 0.0)) continue;
+      const double z = 1.0 / rho;
+      if (z < 0.5 * p.min_depth_m || z > 2.0 * p.max_depth_m) continue;
+      f->pts_odom.push_back(T * (ray * z));
+      f->pts_point.push_back(pid);
+      depth.push_back(z);
+    }
+    if (static_cast<int>(f->pts_odom.size()) < p.min_fit_points) {
+      if (count) ++stats->rejected_shape;
+      return false;
+    }
+    f->range_m = medianOf(depth);
+    {
+      // Relative depth sigma at the point of median depth.
+      size_t im = 0;
+      for (size_t i = 0; i < depth.size(); ++i)
+        if (std::abs(depth[i] - f->range_m) < std::abs(depth[im] - f->range_m)) im = i;
+      const Eigen::Vector3d ray = rayOf(edges->points[f->pts_point[im]]);
+      f->rel_sigma = f->plane.sigma(ray) / std::max(1e-9, f->plane.rho(ray));
+    }
+    wbuf.assign(f->pts_odom.size(), 1.0);
+    if (principalSlope(f->pts_odom, wbuf, R_odom_model_now) > p.max_slope_deg * M_PI / 180.0) {
+      if (count) ++stats->rejected_vertical;
+      return false;
+    }
+    double rms_z = 0.0, rms_lat = 0.0;
+    if (!fitWireCurve(f->pts_odom, wbuf, R_odom_model_now, &f->curve, &rms_z, &rms_lat) ||
+        f->curve.length() < p.min_length_m) {
+      if (count) ++stats->rejected_shape;
+      return false;
+    }
+    const double tol = p.max_curve_rms_m + p.max_curve_rms_rel * f->range_m;
+    if (rms_z > tol || rms_lat > tol || f->curve.z_poly[2] < p.min_sag_curvature ||
+        f->curve.z_poly[2] > p.max_sag_curvature) {
+      if (count) ++stats->rejected_shape;
+      return false;
+    }
+    if (in->gravity_known && in->metric_scale) {
+      double max_h = -1e300;
+      for (const auto& q : f->pts_odom) max_h = std::max(max_h, q.z() - ground_z);
+      if (max_h < p.min_height_above_ground_m) {
+        if (count) ++stats->rejected_ground;
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // Background edges across the chain: a wire has what lies around it in the image far
+  // behind it; a facade/window/kerb line has its surface's texture at the same depth.
+  void isolation(Fragment* f, int chain) {
+    const WireParams& p = params;
+    const EdgeMap& m = *edges;
+    if (m.index.size() != static_cast<size_t>(m.width) * m.height || m.width <= 0) return;
+    const int step = std::max(1, p.isolation_sample_step);
+    for (size_t k = 0; k < f->pts_point.size(); k += step) {
+      const EdgePoint& e = m.points[f->pts_point[k]];
+      if (!(e.grad_norm > 0.f)) continue;
+      const Eigen::Vector2f nrm = e.grad / e.grad_norm;
+      const double rho_w = f->plane.rho(rayOf(e));
+      for (int sgn = -1; sgn <= 1; sgn += 2) {
+        for (int d = p.isolation_exclude_px + 1; d <= p.isolation_search_px; ++d) {
+          const int x = static_cast<int>(std::lround(e.pos_px.x() + sgn * d * nrm.x()));
+          const int y = static_cast<int>(std::lround(e.pos_px.y() + sgn * d * nrm.y()));
+          const int id = m.at(x, y);
+          if (id < 0 || id >= static_cast<int>(m.points.size())) continue;
+          const EdgePoint& q = m.points[id];
+          if (q.chain == chain || q.label != kLabelEdge) continue;
+          double rho_q, sig_q;
+          if (!usableDepth(q, p.neighbour_max_rel_sigma, &rho_q, &sig_q)) continue;
+          if (rho_q < (1.0 - p.isolation_behind_ratio) * rho_w)
+            ++f->behind;
+          else if (std::abs(rho_q - rho_w) < p.same_surface_ratio * rho_w)
+            ++f->same;
+          break;  // first informative neighbour on this side
+        }
+      }
+    }
+  }
+
+  // Normalised distance of curve b's samples to curve a (median; > 1 = outside the gate).
+  // The gate is anisotropic: depth errors are along the viewing ray, which for a point at
+  // height dz above the camera has a vertical part of only ~dz / range.
+  double gateDistance(const WireCurve& a, const WireCurve& b, double abs_m, double rel,
+                      double extend_m) const {
+    std::vector<Eigen::Vector3d> s;
+    b.sample(kGateSamples, &s);
+    const Eigen::Vector3d c = in->T_odom_cam.translation();
+    const Eigen::Vector3d up = R_odom_model_now.col(2);
+    std::vector<double> d;
+    d.reserve(s.size());
+    for (const auto& q : s) {
+      double lat, dz;
+      const double sp = a.project(q, &lat, &dz);
+      const double over = std::max(0.0, std::max(a.s_min - extend_m - sp, sp - a.s_max - extend_m));
+      const double range = (q - c).norm();
+      const double tl = abs_m + rel * range;
+      const double tz = abs_m + rel * std::abs((q - c).dot(up));
+      d.push_back(std::sqrt((lat / tl) * (lat / tl) + (dz / tz) * (dz / tz)) + over / abs_m);
+    }
+    return medianOf(d);
+  }
+
+  static double directionCos(const WireCurve& a, const WireCurve& b) {
+    return std::abs(a.directionOdom().dot(b.directionOdom()));
+  }
+
+  void buildFragments(std::vector<Fragment>* frags) {
+    const WireParams& p = params;
+    EdgeMap& m = *edges;
+    cand.clear();
+    for (int i = 0; i < static_cast<int>(m.points.size()); ++i) {
+      EdgePoint& e = m.points[i];
+      if (e.label == kLabelWire) e.label = kLabelWireCandidate;  // recomputed every frame
+      if (e.filtered || e.chain < 0) continue;
+      bool c = e.label == kLabelWireCandidate;
+      if (!c && e.chain < static_cast<int>(m.chains.size())) c = m.chains[e.chain].wire_candidate;
+      if (c) cand.emplace_back(e.chain, i);
+    }
+    std::sort(cand.begin(), cand.end());
+    for (size_t i = 0; i < cand.size();) {
+      size_t j = i;
+      while (j < cand.size() && cand[j].first == cand[i].first) ++j;
+      ++stats->candidate_chains;
+      Fragment f;
+      f.points.reserve(j - i);
+      for (size_t k = i; k < j; ++k) {
+        const int pid = cand[k].second;
+        f.points.push_back(pid);
+        double rho, sig;
+        if (usableDepth(m.points[pid], p.max_rel_inv_depth_sigma, &rho, &sig)) {
+          DepthSample s;
+          s.ray = rayOf(m.points[pid]);
+          s.rho = rho;
+          s.sigma = sig;
+          f.samples.push_back(s);
+          f.sample_points.push_back(pid);
+        }
+      }
+      const int chain = cand[i].first;
+      i = j;
+      if (static_cast<int>(f.samples.size()) < p.min_fit_points) continue;
+      if (!build(&f, true)) continue;
+      ++stats->fitted_chains;
+      isolation(&f, chain);
+      frags->push_back(std::move(f));
+    }
+  }
+
+  // Agglomerative merging of fragments of the same wire (the ridge's two edges, pieces
+  // broken by occlusion or low contrast): any compatible pair is merged, verified by a
+  // joint refit, until no pair is left. Fragments per frame are few (< ~20).
+  void mergeFragments(std::vector<Fragment>* frags) {
+    const WireParams& p = params;
+    std::vector<Fragment>& g = *frags;
+    std::sort(g.begin(), g.end(),
+              [](const Fragment& a, const Fragment& b) { return a.points.size() > b.points.size(); });
+    const double cmin = cosDeg(p.merge_max_angle_deg);
+    bool changed = true;
+    while (changed) {
+      changed = false;
+      for (size_t i = 0; i < g.size() && !changed; ++i) {
+        for (size_t j = i + 1; j < g.size() && !changed; ++j) {
+          if (directionCos(g[i].curve, g[j].curve) < cmin) continue;
+          // The smaller fragment is the probe: its samples must lie on the larger's curve.
+          const bool i_big = g[i].points.size() >= g[j].points.size();
+          const Fragment& big = i_big ? g[i] : g[j];
+          const Fragment& small = i_big ? g[j] : g[i];
+          if (gateDistance(big.curve, small.curve, p.merge_dist_abs_m, p.merge_dist_rel,
+                           p.merge_max_gap_m) > 1.0)
+            continue;
+          Fragment u;
+          u.points = g[i].points;
+          u.points.insert(u.points.end(), g[j].points.begin(), g[j].points.end());
+          u.samples = g[i].samples;
+          u.samples.insert(u.samples.end(), g[j].samples.begin(), g[j].samples.end());
+          u.sample_points = g[i].sample_points;
+          u.sample_points.insert(u.sample_points.end(), g[j].sample_points.begin(),
+                                 g[j].sample_points.end());
+          if (!build(&u, false)) continue;
+          u.behind = g[i].behind + g[j].behind;
+          u.same = g[i].same + g[j].same;
+          g[i] = std::move(u);
+          g.erase(g.begin() + j);
+          changed = true;
+        }
+      }
+    }
+  }
+
+  void refitTrack(Track* t, double stamp) {
+    std::vector<Eigen::Vector3d> pts;
+    std::vector<double> w;
+    for (const ObsRecord& r : t->obs) {
+      const double a = std::exp(-(stamp - r.stamp) / params.track_memory_s);
+      const double wi = a * r.weight / r.samples.size();
+      for (const auto& q : r.samples) {
+        pts.push_back(q);
+        w.push_back(wi);
+      }
+    }
+    // Extent: samples that still carry weight (old far-away views fade out).
+    double wmax = 0.0;
+    for (double x : w) wmax = std::max(wmax, x);
+    for (double& x : w)
+      if (x < 0.01 * wmax) x = 0.0;
+    WireCurve c;
+    if (fitWireCurve(pts, w, t->R_odom_model, &c, nullptr, nullptr)) t->curve = c;
+  }
+
+  void addObservation(Track* t, const Fragment& f, double stamp) {
+    ObsRecord r;
+    r.stamp = stamp;
+    // Lateral position uncertainty ~ range x relative depth sigma (+ 1 cm floor).
+    const double sl = f.range_m * f.rel_sigma + 0.01;
+    r.weight = 1.0 / (sl * sl);
+    f.curve.sample(kObsSamples, &r.samples);
+    t->obs.push_back(std::move(r));
+    while (static_cast<int>(t->obs.size()) > params.track_max_observations) t->obs.pop_front();
+    refitTrack(t, stamp);
+    t->iso_behind = kIsolationDecay * t->iso_behind + f.behind;
+    t->iso_same = kIsolationDecay * t->iso_same + f.same;
+    t->rel_sigma = f.rel_sigma;
+    t->range_m = f.range_m;
+    t->last_seen = stamp;
+    if (!t->observed_now) t->hits |= 1u;
+    t->observed_now = true;
+    t->frame_points.insert(t->frame_points.end(), f.pts_point.begin(), f.pts_point.end());
+  }
+
+  void associate(const std::vector<Fragment>& obs, double stamp) {
+    const WireParams& p = params;
+    const double cmin = cosDeg(p.assoc_max_angle_deg);
+    for (const Fragment& f : obs) {
+      int best = -1;
+      double best_d = 1.0;
+      for (size_t k = 0; k < tracks.size(); ++k) {
+        if (directionCos(tracks[k].curve, f.curve) < cmin) continue;
+        const double d = gateDistance(tracks[k].curve, f.curve, p.assoc_dist_abs_m,
+                                      p.assoc_dist_rel, p.merge_max_gap_m);
+        if (d <= best_d) {
+          best_d = d;
+          best = static_cast<int>(k);
+        }
+      }
+      if (best < 0) {
+        if (tracks.size() >= kMaxTracks) {
+          // Drop the longest-unseen track to make room.
+          auto it = std::min_element(tracks.begin(), tracks.end(), [](const Track& a, const Track& b) {
+            return a.last_seen < b.last_seen;
+          });
+          tracks.erase(it);
+        }
+        Track t;
+        t.id = next_id++;
+        t.R_odom_model = R_odom_model_now;
+        t.curve = f.curve;
+        tracks.push_back(std::move(t));
+        best = static_cast<int>(tracks.size()) - 1;
+      }
+      addObservation(&tracks[best], f, stamp);
+    }
+  }
+
+  double visibleFraction(const Track& t) const {
+    std::vector<Eigen::Vector3d> s;
+    t.curve.sample(16, &s);
+    const Eigen::Isometry3d T_cam_odom = in->T_odom_cam.inverse();
+    int vis = 0;
+    for (const auto& q : s) {
+      const Eigen::Vector3d pc = T_cam_odom * q;
+      Eigen::Vector2d px;
+      if (pc.z() < params.min_depth_m || !cam->project(pc, &px)) continue;
+      if (px.x() >= 2 && px.y() >= 2 && px.x() < cam->width - 2 && px.y() < cam->height - 2) ++vis;
+    }
+    return static_cast<double>(vis) / s.size();
+  }
+
+  void lifecycle(double stamp) {
+    const WireParams& p = params;
+    for (Track& t : tracks) {
+      if (!t.observed_now && visibleFraction(t) < p.min_visible_fraction) t.last_out_of_view = stamp;
+      if (t.recentHits(p.confirm_window) >= p.confirm_hits) t.confirmed_once = true;
+      t.confirmed = t.confirmed_once && t.isolationScore() >= p.min_isolation_score;
+    }
+    tracks.erase(std::remove_if(tracks.begin(), tracks.end(),
+                                [&](const Track& t) {
+                                  const double unseen_in_view =
+                                      stamp - std::max(t.last_seen, t.last_out_of_view);
+                                  const double timeout = t.confirmed_once ? p.confirmed_track_timeout_s
+                                                                          : p.track_timeout_s;
+                                  return unseen_in_view > timeout ||
+                                         stamp - t.last_seen > p.out_of_view_timeout_s;
+                                }),
+                 tracks.end());
+  }
+
+  double confidence(const Track& t) const {
+    const WireParams& p = params;
+    const double c_hits = 0.5 + 0.5 * t.recentHits(p.confirm_window) / p.confirm_window;
+    const double c_depth =
+        std::min(1.0, std::max(0.2, 1.0 - t.rel_sigma / p.max_rel_inv_depth_sigma));
+    const double c_iso = std::min(1.0, t.isolationScore() / 0.75);
+    const double c_scale = std::min(1.0, std::max(0.0, in->scale_confidence));
+    return std::min(1.0, std::max(0.0, c_hits * c_depth * c_iso * c_scale));
+  }
+
+  void hazards(double stamp, WireFrameOutput* out) {
+    const WireParams& p = params;
+    const bool can_alert = in->gravity_known && in->metric_scale;
+    // Low-passed horizontal velocity: the gait sways the instantaneous one by several degrees.
+    Eigen::Vector3d v = in->v_odom_mps;
+    if (!v.allFinite()) v.setZero();
+    if (!have_v || !std::isfinite(last_stamp)) {
+      v_filtered = v;
+    } else {
+      const double dt = std::max(0.0, stamp - last_stamp);
+      const double a = 1.0 - std::exp(-dt / std::max(1e-3, p.walk_direction_tau_s));
+      v_filtered += a * (v - v_filtered);
+    }
+    have_v = true;
+    WalkingFrame wf;
+    if (makeWalkingFrame(in->T_odom_cam, v_filtered, p.min_walk_speed_mps, &wf)) {
+      walk = wf;
+      have_walk = true;
+    } else if (have_walk) {
+      walk.origin_odom = in->T_odom_cam.translation();  // keep the last direction
+      walk.speed_mps = 0.0;
+      walk.from_velocity = false;
+    }
+    for (Track& t : tracks) {
+      const double conf = confidence(t);
+      if (!can_alert || !have_walk) {
+        t.alert.clear();
+        t.geo = HazardGeometry();
+      } else {
+        t.geo = evaluateHazard(t.curve, walk, ground_z, p);
+        if (t.alert.update(stamp, t.confirmed, t.observed_now && t.geo.hazard, t.geo, conf, p)) {
+          const HazardGeometry& g = t.alert.reported();
+          WireAlertInfo a;
+          a.id = t.id;
+          a.level = g.level;
+          a.distance_m = static_cast<float>(g.distance_m);
+          a.bearing_rad = static_cast<float>(g.bearing_rad);
+          a.height_m = static_cast<float>(g.height_m);
+          a.time_to_contact_s = static_cast<float>(g.time_to_contact_s);
+          a.confidence = static_cast<float>(conf);
+          t.curve.sample(kOutputSamples, &a.points_odom);
+          out->alerts.push_back(std::move(a));
+        }
+      }
+      if (!t.confirmed) continue;
+      WireTrack3D w;
+      w.id = t.id;
+      t.curve.sample(kOutputSamples, &w.points_odom);
+      w.height_m = can_alert ? static_cast<float>(t.geo.hazard ? t.geo.height_m : t.geo.min_height_m)
+                             : std::numeric_limits<float>::quiet_NaN();
+      w.hazard = t.geo.hazard;
+      w.level = t.geo.hazard ? t.geo.level : 0;
+      w.confidence = static_cast<float>(conf);
+      out->wires.push_back(std::move(w));
+    }
+    std::sort(out->alerts.begin(), out->alerts.end(),
+              [](const WireAlertInfo& a, const WireAlertInfo& b) { return a.distance_m < b.distance_m; });
+  }
+};
+
+WireStage::WireStage(const WireParams& params) : impl_(new Impl(params)) {}
+WireStage::~WireStage() = default;
+
+void WireStage::reset() {
+  impl_->resetTracks();
+  impl_->last_stamp = std::numeric_limits<double>::quiet_NaN();
+}
+
+const WireParams& WireStage::params() const { return impl_->params; }
+
+void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMap& edges,
+                        WireFrameOutput* out) {
+  Stopwatch sw;
+  Impl& m = *impl_;
+  *out = WireFrameOutput();
+  const bool pose_ok = in.T_odom_cam.matrix().allFinite() && std::isfinite(in.stamp_s) &&
+                       std::isfinite(in.inv_depth_scale) && in.inv_depth_scale > 0.0;
+  if (!cam.valid() || !pose_ok) {
+    out->stats.ms = sw.ms();
+    return;
+  }
+  if (std::isfinite(m.last_stamp) && in.stamp_s < m.last_stamp) m.resetTracks();
+  if (in.gravity_known && !m.last_gravity) m.resetTracks();  // odom re-aligned with gravity
+  m.last_gravity = in.gravity_known;
+
+  m.in = &in;
+  m.cam = &cam;
+  m.edges = &edges;
+  m.stats = &out->stats;
+  const Eigen::Matrix3d R_odom_cam = in.T_odom_cam.linear();
+  if (in.gravity_known) {
+    m.R_odom_model_now.setIdentity();
+  } else {
+    // No gravity yet: the camera's up stands in for it (shape model only, no heights).
+    m.R_odom_model_now = modelFrameFromUp(R_odom_cam * -Eigen::Vector3d::UnitY(), R_odom_cam.col(2));
+  }
+  m.up_cam = R_odom_cam.transpose() * m.R_odom_model_now.col(2);
+  m.ground_z = std::isfinite(in.ground_z_m) ? in.ground_z_m
+                                            : in.T_odom_cam.translation().z() - in.camera_height_m;
+
+  for (Track& t : m.tracks) {
+    t.hits <<= 1;
+    t.observed_now = false;
+    t.frame_points.clear();
+  }
+  std::vector<Fragment> frags;
+  m.buildFragments(&frags);
+  m.mergeFragments(&frags);
+  out->stats.observations = static_cast<int>(frags.size());
+  m.associate(frags, in.stamp_s);
+  m.lifecycle(in.stamp_s);
+  m.hazards(in.stamp_s, out);
+  m.last_stamp = in.stamp_s;
+
+  for (const Track& t : m.tracks) {
+    if (!t.confirmed || !t.observed_now) continue;
+    for (int pid : t.frame_points) {
+      if (edges.points[pid].label != kLabelWire) ++out->stats.wire_points;
+      edges.points[pid].label = kLabelWire;
+    }
+  }
+  out->stats.tracks = static_cast<int>(m.tracks.size());
+  out->stats.confirmed = static_cast<int>(out->wires.size());
+  out->stats.alerts = static_cast<int>(out->alerts.size());
+  m.in = nullptr;
+  m.cam = nullptr;
+  m.edges = nullptr;
+  m.stats = nullptr;
+  out->stats.ms = sw.ms();
+}
+
+}  // namespace twv

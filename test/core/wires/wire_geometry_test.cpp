@@ -1,0 +1,280 @@
+// Geometry of the wire stage: inverse-depth plane fit, 3D curve fit, corridor/height-band
+// hazard geometry, time to contact, and the alert state machine.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "thin_wire_vo/core/pipeline/types.h"
+#include "thin_wire_vo/core/wires/hazard.h"
+#include "thin_wire_vo/core/wires/wire_fit.h"
+#include "wire_scene.h"
+
+namespace twv {
+namespace {
+
+using testing_scene::cameraPose;
+using testing_scene::catenary;
+
+// Straight horizontal wire across the path (along y) at x, height z.
+WireCurve crossingWire(double x, double z, double y0 = -4.0, double y1 = 4.0) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i <= 40; ++i) pts.emplace_back(x, y0 + (y1 - y0) * i / 40.0, z);
+  WireCurve c;
+  std::vector<double> w(pts.size(), 1.0);
+  EXPECT_TRUE(fitWireCurve(pts, w, Eigen::Matrix3d::Identity(), &c, nullptr, nullptr));
+  return c;
+}
+
+WalkingFrame walkAlongX(double x, double z_cam, double speed) {
+  WalkingFrame wf;
+  EXPECT_TRUE(makeWalkingFrame(cameraPose({x, 0, z_cam}), {speed, 0, 0}, 0.2, &wf));
+  return wf;
+}
+
+TEST(PlaneDepthFit, RecoversVerticalPlaneOfCatenaryWithOutliers) {
+  const Eigen::Isometry3d T_odom_cam = cameraPose({0, 0, 1.3}, 0.1, 0.1);
+  // Oblique catenary: 4.5 m ahead on the left, 6 m on the right.
+  const auto wire = catenary({4.5, 3.0, 2.0}, {6.0, -3.0, 2.1}, 0.25, 400);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> N(0, 1);
+  std::vector<DepthSample> s;
+  std::vector<double> true_rho;
+  for (size_t i = 0; i < wire.size(); ++i) {
+    const Eigen::Vector3d pc = T_odom_cam.inverse() * wire[i];
+    DepthSample d;
+    d.ray = pc / pc.z();
+    true_rho.push_back(1.0 / pc.z());
+    d.rho = true_rho.back() * (1.0 + 0.08 * N(rng));
+    d.sigma = 0.08 * true_rho.back();
+    if (i % 20 == 7) d.rho *= 2.0;  // 5 % gross outliers
+    s.push_back(d);
+  }
+  const Eigen::Vector3d up_cam = T_odom_cam.linear().transpose() * Eigen::Vector3d::UnitZ();
+  PlaneDepthFit fit;
+  ASSERT_TRUE(fitPlaneInverseDepth(s, &up_cam, 3.0, 5.0, &fit));
+  EXPECT_NEAR(fit.n_cam.dot(up_cam), 0.0, 1e-9);  // vertical plane
+  int outliers_kept = 0;
+  double max_err = 0.0;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (i % 20 == 7 && fit.inlier[i]) ++outliers_kept;
+    max_err = std::max(max_err, std::abs(fit.rho(s[i].ray) - true_rho[i]) / true_rho[i]);
+  }
+  EXPECT_EQ(outliers_kept, 0);
+  EXPECT_LT(max_err, 0.02);  // 8 % per point -> < 2 % everywhere after the fit
+  EXPECT_NEAR(fit.residual_scale, 1.0, 0.25);
+  // Its reported sigma is consistent with the error at the middle.
+  EXPECT_GT(fit.sigma(s[200].ray), 0.0);
+}
+
+TEST(PlaneDepthFit, FreePlaneWithoutGravityAndDegenerateInputs) {
+  std::vector<DepthSample> s;
+  // A plane n = (0.05, -0.1, 0.25): rho = n . ray.
+  const Eigen::Vector3d n(0.05, -0.1, 0.25);
+  for (int i = 0; i < 50; ++i) {
+    DepthSample d;
+    d.ray = Eigen::Vector3d(-0.5 + 0.02 * i, 0.1 * std::sin(i * 0.3), 1.0);
+    d.rho = n.dot(d.ray);
+    d.sigma = 0.01;
+    s.push_back(d);
+  }
+  PlaneDepthFit fit;
+  ASSERT_TRUE(fitPlaneInverseDepth(s, nullptr, 3.0, 1.0, &fit));
+  EXPECT_LT((fit.n_cam - n).norm(), 1e-3);
+  std::vector<DepthSample> few(s.begin(), s.begin() + 3);
+  EXPECT_FALSE(fitPlaneInverseDepth(few, nullptr, 3.0, 1.0, &fit));
+  s[4].sigma = 0.0;  // invalid sigma -> refused, not a crash
+  EXPECT_FALSE(fitPlaneInverseDepth(s, nullptr, 3.0, 1.0, &fit));
+}
+
+TEST(WireCurveFit, ParabolaSagAndDistances) {
+  const auto wire = catenary({5.0, -4.0, 2.2}, {5.0, 4.0, 2.2}, 0.4, 81);
+  std::vector<double> w(wire.size(), 1.0);
+  WireCurve c;
+  double rms_z, rms_lat;
+  ASSERT_TRUE(fitWireCurve(wire, w, Eigen::Matrix3d::Identity(), &c, &rms_z, &rms_lat));
+  EXPECT_LT(rms_z, 1e-6);
+  EXPECT_LT(rms_lat, 1e-9);
+  EXPECT_NEAR(c.length(), 8.0, 1e-6);
+  EXPECT_NEAR(c.z_poly[2], 4 * 0.4 / 64.0, 1e-6);  // sag 0.4 m over 8 m
+  EXPECT_NEAR(std::abs(c.directionOdom().y()), 1.0, 1e-9);
+  // The lowest point is 1.8 m at y = 0.
+  double lat, dz;
+  const double s = c.project({5.0, 0.0, 1.8}, &lat, &dz);
+  EXPECT_NEAR(c.pointOdom(s).z(), 1.8, 1e-6);
+  EXPECT_NEAR(c.distance({5.3, 0.0, 1.8}, 0.0), 0.3, 1e-6);
+  // Beyond the end the height continues linearly (slope at the end), and the overshoot
+  // along the wire counts as distance unless the curve is extended.
+  const double z_end = c.pointOdom(c.s_max).z();
+  const double slope_end = c.z_poly[1] + 2.0 * c.z_poly[2] * c.s_max;
+  Eigen::Vector3d beyond = c.pointOdom(c.s_max) + c.directionOdom();
+  beyond.z() = z_end + slope_end * 1.0;
+  EXPECT_NEAR(c.distance(beyond, 2.0), 0.0, 1e-6);
+  EXPECT_NEAR(c.distance(beyond, 0.0), 1.0, 1e-6);
+}
+
+TEST(WireCurveFit, VerticalStructureHasSteepSlope) {
+  std::vector<Eigen::Vector3d> pole;
+  for (int i = 0; i < 30; ++i) pole.emplace_back(4.0, 1.0 + 0.001 * i, 0.1 * i);
+  std::vector<double> w(pole.size(), 1.0);
+  EXPECT_GT(principalSlope(pole, w, Eigen::Matrix3d::Identity()), 80.0 * M_PI / 180.0);
+  const auto wire = catenary({5.0, -4.0, 2.0}, {5.0, 4.0, 2.6}, 0.2);
+  std::vector<double> w2(wire.size(), 1.0);
+  EXPECT_LT(principalSlope(wire, w2, Eigen::Matrix3d::Identity()), 10.0 * M_PI / 180.0);
+}
+
+TEST(WalkingFrame, VelocityThenCameraHeadingFallback) {
+  WalkingFrame wf;
+  // Walking along +y while the camera looks along +x: the velocity wins.
+  ASSERT_TRUE(makeWalkingFrame(cameraPose({0, 0, 1.3}), {0, 1.2, 0.3}, 0.2, &wf));
+  EXPECT_TRUE(wf.from_velocity);
+  EXPECT_NEAR(wf.forward_odom.y(), 1.0, 1e-12);
+  EXPECT_NEAR(wf.left_odom.x(), -1.0, 1e-12);  // left of +y is -x
+  EXPECT_NEAR(wf.speed_mps, 1.2, 1e-12);
+  // Standing: the camera heading (pitched down 30 deg, yawed 90 deg -> +y).
+  ASSERT_TRUE(makeWalkingFrame(cameraPose({0, 0, 1.3}, M_PI / 2, 0.5), {0.05, 0, 0}, 0.2, &wf));
+  EXPECT_FALSE(wf.from_velocity);
+  EXPECT_NEAR(wf.forward_odom.y(), 1.0, 1e-9);
+  EXPECT_EQ(wf.speed_mps, 0.0);
+  // Standing and looking straight down: no direction.
+  EXPECT_FALSE(makeWalkingFrame(cameraPose({0, 0, 1.3}, 0.0, M_PI / 2), {0, 0, 0}, 0.2, &wf));
+}
+
+TEST(HazardGeometry, HeightBands) {
+  const WireParams p;
+  const WalkingFrame wf = walkAlongX(0.0, 1.3, 1.4);
+  struct Case {
+    double z;
+    bool hazard;
+    uint8_t level;
+  } cases[] = {{1.8, true, kLevelHead},   {2.05, true, kLevelHead}, {1.2, true, kLevelTorso},
+               {0.95, true, kLevelTorso}, {2.5, false, 0},          {2.35, false, 0},
+               {0.6, false, 0},           {0.1, false, 0}};
+  for (const Case& c : cases) {
+    const HazardGeometry g = evaluateHazard(crossingWire(4.0, c.z), wf, 0.0, p);
+    EXPECT_EQ(g.hazard, c.hazard) << "height " << c.z;
+    EXPECT_TRUE(g.in_corridor);
+    EXPECT_NEAR(g.min_height_m, c.z, 1e-9);
+    if (!c.hazard) continue;
+    EXPECT_EQ(g.level, c.level) << "height " << c.z;
+    EXPECT_NEAR(g.distance_m, 4.0, 1e-9);
+    EXPECT_NEAR(g.height_m, c.z, 1e-9);
+    EXPECT_NEAR(g.bearing_rad, 0.0, 1e-9);
+  }
+  // Height is measured above the given ground, not above odom z = 0.
+  EXPECT_FALSE(evaluateHazard(crossingWire(4.0, 1.6), walkAlongX(0, 2.3, 1.4), 1.0, p).hazard);
+  EXPECT_EQ(evaluateHazard(crossingWire(4.0, 2.8), walkAlongX(0, 2.3, 1.4), 1.0, p).level,
+            kLevelHead);
+}
+
+TEST(HazardGeometry, Corridor) {
+  const WireParams p;  // half width 0.5 + margin 0.15
+  const WalkingFrame wf = walkAlongX(0.0, 1.3, 1.4);
+  // Ends beside the path, on the left, 0.8 m from the centre line: not in the corridor.
+  HazardGeometry g = evaluateHazard(crossingWire(3.0, 1.8, 0.8, 4.0), wf, 0.0, p);
+  EXPECT_FALSE(g.hazard);
+  EXPECT_FALSE(g.in_corridor);
+  // Ends 0.4 m left of the centre line: in the corridor, bearing of its end (left, +).
+  g = evaluateHazard(crossingWire(3.0, 1.8, 0.4, 4.0), wf, 0.0, p);
+  EXPECT_TRUE(g.hazard);
+  EXPECT_NEAR(g.bearing_rad, std::atan2(0.4, 3.0), 1e-6);
+  EXPECT_NEAR(g.distance_m, 3.0, 1e-9);
+  // Right side: bearing negative.
+  g = evaluateHazard(crossingWire(3.0, 1.8, -4.0, -0.3), wf, 0.0, p);
+  EXPECT_TRUE(g.hazard);
+  EXPECT_NEAR(g.bearing_rad, std::atan2(-0.3, 3.0), 1e-6);
+  // A wire alongside the path (parallel to the walking direction) 1.5 m to the left.
+  std::vector<Eigen::Vector3d> side;
+  for (int i = 0; i <= 20; ++i) side.emplace_back(1.0 + 0.5 * i, 1.5, 1.8);
+  std::vector<double> w(side.size(), 1.0);
+  WireCurve c;
+  ASSERT_TRUE(fitWireCurve(side, w, Eigen::Matrix3d::Identity(), &c, nullptr, nullptr));
+  EXPECT_FALSE(evaluateHazard(c, wf, 0.0, p).hazard);
+  // The same wire 0.3 m to the left runs along the corridor: hazard at its near end.
+  for (auto& q : side) q.y() = 0.3;
+  ASSERT_TRUE(fitWireCurve(side, w, Eigen::Matrix3d::Identity(), &c, nullptr, nullptr));
+  g = evaluateHazard(c, wf, 0.0, p);
+  EXPECT_TRUE(g.hazard);
+  EXPECT_NEAR(g.distance_m, 1.0, 1e-6);
+  // Oblique crossing (45 deg): distance to the crossing of the walking line.
+  std::vector<Eigen::Vector3d> obl;
+  for (int i = 0; i <= 40; ++i) obl.emplace_back(5.0 - 2.0 + 0.1 * i, -2.0 + 0.1 * i, 1.7);
+  std::vector<double> wo(obl.size(), 1.0);
+  ASSERT_TRUE(fitWireCurve(obl, wo, Eigen::Matrix3d::Identity(), &c, nullptr, nullptr));
+  g = evaluateHazard(c, wf, 0.0, p);
+  EXPECT_TRUE(g.hazard);
+  EXPECT_NEAR(g.distance_m, 5.0, 1e-6);
+  // Beyond the alert range: not yet.
+  EXPECT_FALSE(evaluateHazard(crossingWire(p.max_alert_distance_m + 1.0, 1.8), wf, 0.0, p).hazard);
+}
+
+TEST(HazardGeometry, TimeToContactAndPassing) {
+  const WireParams p;
+  const WireCurve wire = crossingWire(5.0, 1.8);
+  HazardGeometry g = evaluateHazard(wire, walkAlongX(1.0, 1.3, 1.25), 0.0, p);
+  ASSERT_TRUE(g.hazard);
+  EXPECT_NEAR(g.distance_m, 4.0, 1e-9);
+  EXPECT_NEAR(g.time_to_contact_s, 4.0 / 1.25, 1e-9);
+  // Standing: direction from the camera heading, not approaching -> +inf.
+  WalkingFrame standing;
+  ASSERT_TRUE(makeWalkingFrame(cameraPose({1.0, 0, 1.3}), {0.05, 0.0, 0}, 0.2, &standing));
+  g = evaluateHazard(wire, standing, 0.0, p);
+  ASSERT_TRUE(g.hazard);
+  EXPECT_TRUE(std::isinf(g.time_to_contact_s));
+  // Walking away from it (backwards, camera still facing the wire): it is behind the user.
+  WalkingFrame back;
+  ASSERT_TRUE(makeWalkingFrame(cameraPose({1.0, 0, 1.3}), {-1.2, 0.0, 0}, 0.2, &back));
+  g = evaluateHazard(wire, back, 0.0, p);
+  EXPECT_FALSE(g.hazard);
+  EXPECT_TRUE(g.passed);
+  // Just under it: distance 0; just past it: passed.
+  g = evaluateHazard(wire, walkAlongX(5.0, 1.3, 1.4), 0.0, p);
+  EXPECT_TRUE(g.hazard);
+  EXPECT_NEAR(g.distance_m, 0.0, 1e-9);
+  g = evaluateHazard(wire, walkAlongX(5.0 + p.passed_margin_m + 0.05, 1.3, 1.4), 0.0, p);
+  EXPECT_FALSE(g.hazard);
+  EXPECT_TRUE(g.passed);
+}
+
+TEST(AlertStateMachine, PersistenceHoldAndPassing) {
+  WireParams p;  // 3 of 5 to start, 0.4 s hold
+  HazardGeometry haz;
+  haz.hazard = true;
+  haz.distance_m = 4.0;
+  HazardGeometry none;
+  HazardGeometry passed;
+  passed.passed = true;
+  AlertStateMachine a;
+  const double dt = 1.0 / 30;
+  double t = 0.0;
+  // Two hazardous observations are not enough; the third starts the alert.
+  EXPECT_FALSE(a.update(t += dt, true, true, haz, 0.9, p));
+  EXPECT_FALSE(a.update(t += dt, true, true, haz, 0.9, p));
+  EXPECT_TRUE(a.update(t += dt, true, true, haz, 0.9, p));
+  // A frame without observation (geometry from the track still hazardous): stays on.
+  EXPECT_TRUE(a.update(t += dt, true, false, haz, 0.9, p));
+  // Geometry lost (e.g. the estimate leaves the band) for less than the hold: stays on.
+  EXPECT_TRUE(a.update(t += dt, true, false, none, 0.9, p));
+  EXPECT_TRUE(a.update(t += dt, true, false, none, 0.9, p));
+  EXPECT_TRUE(a.update(t += dt, true, true, haz, 0.9, p));
+  // Lost for longer than the hold: ends.
+  bool on = true;
+  for (int i = 0; i < 20; ++i) on = a.update(t += dt, true, false, none, 0.9, p);
+  EXPECT_FALSE(on);
+  // Not confirmed or too little confidence: never starts.
+  AlertStateMachine b;
+  for (int i = 0; i < 10; ++i) { EXPECT_FALSE(b.update(t += dt, false, true, haz, 0.9, p)); }
+  for (int i = 0; i < 10; ++i) { EXPECT_FALSE(b.update(t += dt, true, true, haz, 0.05, p)); }
+  // Interleaved evidence 1 0 1 0 1: 3 of the last 5 -> starts.
+  AlertStateMachine c;
+  bool seq[] = {true, false, true, false, true};
+  bool last = false;
+  for (bool s : seq) last = c.update(t += dt, true, s, s ? haz : none, 0.9, p);
+  EXPECT_TRUE(last);
+  // Passing the wire ends it at once.
+  EXPECT_FALSE(c.update(t += dt, true, false, passed, 0.9, p));
+  EXPECT_FALSE(c.active());
+}
+
+}  // namespace
+}  // namespace twv

@@ -1,0 +1,421 @@
+// The wire stage end to end on constructed walks: 3D scenes projected into edge maps with
+// noisy inverse depth (wire_scene.h), a camera walking at 1.4 m/s, 30 Hz.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <set>
+
+#include "thin_wire_vo/core/wires/wire_stage.h"
+#include "wire_scene.h"
+
+namespace twv {
+namespace {
+
+using testing_scene::cameraPose;
+using testing_scene::catenary;
+using testing_scene::Scene;
+using testing_scene::segment;
+
+constexpr double kDt = 1.0 / 30.0;
+constexpr double kSpeed = 1.4;    // m/s along +x
+constexpr double kCamZ = 1.3;     // m, camera height (ground at z = 0)
+
+// Distance of p to a densely sampled polyline.
+double distToPolyline(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& line) {
+  double best = 1e300;
+  for (size_t i = 0; i + 1 < line.size(); ++i) {
+    const Eigen::Vector3d d = line[i + 1] - line[i];
+    const double t = std::min(1.0, std::max(0.0, (p - line[i]).dot(d) / d.squaredNorm()));
+    best = std::min(best, (line[i] + t * d - p).norm());
+  }
+  return best;
+}
+
+struct Frame {
+  double x_cam = 0.0;
+  WireFrameOutput out;
+  int wire_points_on_wire = 0, wire_points_elsewhere = 0;  // kLabelWire points by origin
+};
+
+struct WalkOptions {
+  bool gravity = true;
+  bool metric = true;
+  double speed = kSpeed;
+  double x0 = 0.0;
+  uint32_t seed = 1;
+};
+
+// Runs `frames` frames; scene_at(k) gives the scene of frame k and the index of the wire
+// object whose points may legitimately be labelled kLabelWire (-1: none).
+std::vector<Frame> walk(int frames, const std::function<Scene(int, std::set<int>*)>& scene_at,
+                        const WalkOptions& o = WalkOptions(), const WireParams& p = WireParams()) {
+  WireStage stage(p);
+  const CameraModel cam = testing_scene::testCamera();
+  std::vector<Frame> log;
+  EdgeMap map;
+  std::vector<int> chain_object;
+  for (int k = 0; k < frames; ++k) {
+    std::set<int> wire_objects;
+    const Scene scene = scene_at(k, &wire_objects);
+    Frame f;
+    f.x_cam = o.x0 + o.speed * kDt * k;
+    // Gait bob (2 Hz, 2 cm) so the pose is not trivially constant in height.
+    const double z = kCamZ + 0.02 * std::sin(2 * M_PI * 2.0 * kDt * k);
+    const Eigen::Isometry3d T = cameraPose({f.x_cam, 0.0, z}, 0.0, 0.08);
+    testing_scene::renderScene(scene, cam, T, o.seed * 1000 + k, testing_scene::RenderOptions(),
+                               &map, &chain_object);
+    WireFrameInput in;
+    in.stamp_s = 100.0 + k * kDt;
+    in.T_odom_cam = T;
+    in.gravity_known = o.gravity;
+    in.metric_scale = o.metric;
+    in.scale_confidence = 0.9;
+    in.ground_z_m = 0.0;
+    in.v_odom_mps = Eigen::Vector3d(o.speed, 0, 0);
+    stage.process(in, cam, map, &f.out);
+    for (const EdgePoint& e : map.points) {
+      if (e.label != kLabelWire) continue;
+      if (wire_objects.count(chain_object[e.chain]))
+        ++f.wire_points_on_wire;
+      else
+        ++f.wire_points_elsewhere;
+    }
+    log.push_back(std::move(f));
+  }
+  return log;
+}
+
+// Background: far buildings/trees 30 m ahead and textured ground.
+void addBackground(Scene* s, bool far = true) {
+  if (far) s->addTexture({30, -22, 0}, {0, 44, 0}, {0, 0, 12}, 220, 1.0, 11);
+  s->addTexture({1.5, -4, 0}, {10, 0, 0}, {0, 8, 0}, 260, 0.3, 12);
+}
+
+std::vector<Eigen::Vector3d> headWire(double x, double sway_x = 0.0, double sway_z = 0.0) {
+  auto w = catenary({x, -4.0, 2.0}, {x, 4.0, 2.0}, 0.2);
+  for (size_t i = 0; i < w.size(); ++i) {
+    const double t = static_cast<double>(i) / (w.size() - 1);
+    const double bump = 4.0 * t * (1.0 - t);  // attachments fixed, the middle sways
+    w[i].x() += sway_x * bump;
+    w[i].z() += sway_z * bump;
+  }
+  return w;
+}
+
+TEST(WireStage, OnlyTheCatenaryBecomesAWireNotTheFacadeLineOrTheKerb) {
+  const auto wire = headWire(5.0);
+  auto scene_at = [&](int, std::set<int>* wires) {
+    Scene s;
+    // A facade 9 m ahead with its texture and a head-height horizontal strip (window sill).
+    s.addTexture({9, -5, 0}, {0, 10, 0}, {0, 0, 4}, 260, 0.4, 21);
+    addBackground(&s, false);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(wire, true, true);
+    s.add(segment({9, -4, 1.7}, {9, 4, 1.7}), true, true);      // facade line
+    s.add(segment({4.5, -4, 0.12}, {4.5, 4, 0.12}), true, true);  // kerb across the path
+    return s;
+  };
+  const auto log = walk(40, scene_at);
+  std::set<uint32_t> wire_ids, alert_ids;
+  int alert_frames = 0, checked_distances = 0;
+  for (size_t k = 0; k < log.size(); ++k) {
+    const Frame& f = log[k];
+    EXPECT_EQ(f.wire_points_elsewhere, 0) << "frame " << k;
+    EXPECT_LE(f.out.wires.size(), 1u) << "frame " << k;
+    for (const WireTrack3D& w : f.out.wires) {
+      wire_ids.insert(w.id);
+      for (const auto& q : w.points_odom) { EXPECT_LT(distToPolyline(q, wire), 0.25) << "frame " << k; }
+      EXPECT_NEAR(w.height_m, 1.8, 0.1);
+    }
+    for (const WireAlertInfo& a : f.out.alerts) {
+      alert_ids.insert(a.id);
+      ++alert_frames;
+      EXPECT_EQ(a.level, kLevelHead);
+      const double d_true = 5.0 - f.x_cam;
+      EXPECT_NEAR(a.distance_m, d_true, 0.1 * d_true) << "frame " << k;
+      EXPECT_NEAR(a.height_m, 1.8, 0.1);
+      EXPECT_NEAR(a.bearing_rad, 0.0, 0.1);
+      EXPECT_NEAR(a.time_to_contact_s, a.distance_m / kSpeed, 1e-3);
+      EXPECT_GT(a.confidence, 0.2f);
+      EXPECT_LE(a.confidence, 1.0f);
+      ++checked_distances;
+    }
+    if (k >= 5) {
+      EXPECT_GT(f.wire_points_on_wire, 200) << "frame " << k;
+      EXPECT_EQ(f.out.alerts.size(), 1u) << "frame " << k;
+    }
+    // The kerb never reaches tracking (ground line); the facade line is a fine smooth 3D
+    // line and gets tracked, but its surroundings at the same depth keep it unconfirmed.
+    EXPECT_GE(f.out.stats.rejected_ground, 2) << "frame " << k;  // the kerb's two ridge edges
+    EXPECT_EQ(f.out.stats.tracks, 2) << "frame " << k;
+  }
+  EXPECT_EQ(wire_ids.size(), 1u);
+  EXPECT_EQ(alert_ids, wire_ids);
+  EXPECT_GE(alert_frames, 35);
+  EXPECT_GT(checked_distances, 0);
+}
+
+TEST(WireStage, MergesFragmentsOfOneWire) {
+  const auto wire = headWire(5.0);
+  auto scene_at = [&](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    // Three pieces (occlusion / low contrast gaps of 0.3 m), each a two-edge ridge.
+    std::vector<Eigen::Vector3d> a, b, c;
+    for (const auto& q : wire) {
+      if (q.y() < -1.5) a.push_back(q);
+      else if (q.y() > -1.2 && q.y() < 0.8) b.push_back(q);
+      else if (q.y() > 1.1) c.push_back(q);
+    }
+    for (auto* piece : {&a, &b, &c}) {
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(*piece, true, true);
+    }
+    return s;
+  };
+  const auto log = walk(20, scene_at);
+  std::set<uint32_t> ids;
+  for (size_t k = 0; k < log.size(); ++k) {
+    const Frame& f = log[k];
+    EXPECT_EQ(f.out.stats.fitted_chains, 6) << "frame " << k;  // 3 pieces x 2 edges
+    EXPECT_EQ(f.out.stats.observations, 1) << "frame " << k;   // merged into one wire
+    EXPECT_EQ(f.out.stats.tracks, 1) << "frame " << k;
+    for (const auto& w : f.out.wires) {
+      ids.insert(w.id);
+      // The merged curve spans the pieces.
+      const double span = (w.points_odom.front() - w.points_odom.back()).norm();
+      EXPECT_GT(span, 6.0);
+    }
+    EXPECT_EQ(f.wire_points_elsewhere, 0);
+  }
+  EXPECT_EQ(ids.size(), 1u);
+}
+
+TEST(WireStage, TrackIdSurvivesMissedFramesAndSway) {
+  // Wind: the middle of the wire sways 6 cm along x and 3 cm in height, period 0.8 s;
+  // frames 12..15 the wire is not detected at all.
+  auto scene_at = [&](int k, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    const double ph = 2 * M_PI * k * kDt / 0.8;
+    if (k < 12 || k > 15) {
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(headWire(6.0, 0.06 * std::sin(ph), 0.03 * std::cos(ph)), true, true);
+    }
+    return s;
+  };
+  const auto log = walk(45, scene_at);
+  std::set<uint32_t> ids;
+  int first_alert = -1;
+  for (size_t k = 0; k < log.size(); ++k) {
+    const Frame& f = log[k];
+    EXPECT_LE(f.out.stats.tracks, 1) << "frame " << k;
+    for (const auto& w : f.out.wires) ids.insert(w.id);
+    for (const auto& a : f.out.alerts) ids.insert(a.id);
+    if (first_alert < 0 && !f.out.alerts.empty()) first_alert = static_cast<int>(k);
+    // Once on, the alert does not drop: neither on the sway nor on the 4 missed frames.
+    if (first_alert >= 0) { EXPECT_EQ(f.out.alerts.size(), 1u) << "frame " << k; }
+  }
+  EXPECT_EQ(ids.size(), 1u);
+  EXPECT_GE(first_alert, 2);
+  EXPECT_LE(first_alert, 5);
+}
+
+TEST(WireStage, AlertStartsAfterEvidenceHoldsThroughDropoutAndEndsAfterPassing) {
+  const auto wire = headWire(3.0);
+  auto scene_at = [&](int k, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    if (k != 15) {  // a single-frame dropout
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(wire, true, true);
+    }
+    return s;
+  };
+  const int frames = 90;  // 4.2 m of walking: the wire (3 m ahead) is passed at frame ~64
+  const auto log = walk(frames, scene_at);
+  bool seen_active = false;
+  for (int k = 0; k < frames; ++k) {
+    const Frame& f = log[k];
+    const double d_true = 3.0 - f.x_cam;
+    if (k < 2) { EXPECT_TRUE(f.out.alerts.empty()) << "needs consistent evidence, frame " << k; }
+    if (k >= 4 && d_true > 0.15) {
+      // On from the 5th frame up to contact, including the dropout at 15 and the last
+      // ~0.7 s when the wire is above the field of view (tracked in odom).
+      ASSERT_EQ(f.out.alerts.size(), 1u) << "frame " << k << " d " << d_true;
+      EXPECT_NEAR(f.out.alerts[0].distance_m, d_true, 0.1 * d_true + 0.05) << "frame " << k;
+      seen_active = true;
+    }
+    if (d_true < -0.2) { EXPECT_TRUE(f.out.alerts.empty()) << "behind the user, frame " << k; }
+  }
+  EXPECT_TRUE(seen_active);
+}
+
+TEST(WireStage, HeightBandsAndCorridorDecideTheAlerts) {
+  struct Case {
+    const char* name;
+    std::vector<Eigen::Vector3d> wire;
+    bool alert;
+    uint8_t level;
+  };
+  std::vector<Case> cases = {
+      {"torso 1.2 m", catenary({4.5, -4, 1.3}, {4.5, 4, 1.3}, 0.1), true, kLevelTorso},
+      {"head 1.9 m", catenary({4.5, -4, 2.0}, {4.5, 4, 2.0}, 0.1), true, kLevelHead},
+      {"overhead 2.6 m", catenary({4.5, -4, 2.7}, {4.5, 4, 2.7}, 0.1), false, 0},
+      {"low 0.6 m", catenary({4.5, -4, 0.7}, {4.5, 4, 0.7}, 0.1), false, 0},
+      {"beside the path", catenary({4.5, 1.2, 1.8}, {4.5, 5, 1.8}, 0.05), false, 0},
+      {"along the path, 1.5 m left", catenary({2.0, 1.5, 1.9}, {12.0, 1.5, 1.9}, 0.1), false, 0},
+  };
+  for (const Case& c : cases) {
+    auto scene_at = [&](int, std::set<int>* wires) {
+      Scene s;
+      addBackground(&s);
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(c.wire, true, true);
+      return s;
+    };
+    const auto log = walk(25, scene_at);
+    int alerts = 0, confirmed = 0;
+    for (size_t k = 0; k < log.size(); ++k) {
+      const Frame& f = log[k];
+      for (const auto& a : f.out.alerts) {
+        ++alerts;
+        EXPECT_EQ(a.level, c.level) << c.name;
+      }
+      confirmed += f.out.wires.empty() ? 0 : 1;
+      EXPECT_EQ(f.wire_points_elsewhere, 0) << c.name;
+    }
+    // Every case is a real wire (tracked and confirmed); only hazards alert.
+    EXPECT_GE(confirmed, 20) << c.name;
+    if (c.alert) {
+      EXPECT_GE(alerts, 20) << c.name;
+    } else {
+      EXPECT_EQ(alerts, 0) << c.name;
+    }
+  }
+}
+
+TEST(WireStage, NoGravityOrNoScaleMeansNoAlertsButTracks) {
+  auto scene_at = [&](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(headWire(5.0), true, true);
+    return s;
+  };
+  WalkOptions no_gravity;
+  no_gravity.gravity = false;
+  auto log = walk(20, scene_at, no_gravity);
+  int tracked = 0;
+  for (const Frame& f : log) {
+    EXPECT_TRUE(f.out.alerts.empty());
+    tracked += f.out.stats.tracks > 0 ? 1 : 0;
+    for (const auto& w : f.out.wires) { EXPECT_TRUE(std::isnan(w.height_m)); }
+  }
+  EXPECT_GE(tracked, 18);
+  EXPECT_GT(log.back().out.wires.size(), 0u);
+  EXPECT_GT(log.back().wire_points_on_wire, 100);
+
+  WalkOptions no_scale;
+  no_scale.metric = false;
+  log = walk(20, scene_at, no_scale);
+  for (const Frame& f : log) { EXPECT_TRUE(f.out.alerts.empty()); }
+  EXPECT_GT(log.back().out.stats.tracks, 0);
+}
+
+TEST(WireStage, StandingStillAlertsWithInfiniteTimeToContact) {
+  auto scene_at = [&](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(headWire(3.0), true, true);
+    return s;
+  };
+  WalkOptions o;
+  o.speed = 0.0;
+  const auto log = walk(15, scene_at, o);
+  ASSERT_EQ(log.back().out.alerts.size(), 1u);
+  const WireAlertInfo& a = log.back().out.alerts[0];
+  EXPECT_TRUE(std::isinf(a.time_to_contact_s));
+  EXPECT_NEAR(a.distance_m, 3.0, 0.3);
+}
+
+TEST(WireStage, BadInputNeverCrashes) {
+  WireStage stage;
+  EdgeMap map;
+  WireFrameOutput out;
+  WireFrameInput in;
+  in.gravity_known = true;
+  in.metric_scale = true;
+  // Invalid camera.
+  stage.process(in, CameraModel(), map, &out);
+  EXPECT_TRUE(out.alerts.empty());
+  // Empty map, NaN pose / scale.
+  const CameraModel cam = testing_scene::testCamera();
+  stage.process(in, cam, map, &out);
+  EXPECT_EQ(out.stats.candidate_chains, 0);
+  in.T_odom_cam.translation().x() = std::nan("");
+  stage.process(in, cam, map, &out);
+  in.T_odom_cam = cameraPose({0, 0, 1.3});
+  in.inv_depth_scale = std::nan("");
+  stage.process(in, cam, map, &out);
+  EXPECT_TRUE(out.wires.empty());
+  // A map whose index does not match its size, with NaN depths and dangling chain ids.
+  in.inv_depth_scale = 1.0;
+  EdgeMap bad;
+  bad.width = 10;
+  bad.height = 10;
+  for (int i = 0; i < 50; ++i) {
+    EdgePoint e;
+    e.pos_px = e.pos_undist_px = Eigen::Vector2f(i, 5);
+    e.chain = 7;
+    e.label = kLabelWireCandidate;
+    e.matches = 10;
+    e.inv_depth = i % 2 ? std::nanf("") : 0.2f;
+    e.inv_depth_sigma = 0.01f;
+    bad.points.push_back(e);
+  }
+  stage.process(in, cam, bad, &out);
+  EXPECT_TRUE(out.alerts.empty());
+  // Parameter validation.
+  std::string err;
+  EXPECT_TRUE(checkWireParams(WireParams(), &err));
+  WireParams p;
+  p.head_max_height_m = 1.0;
+  EXPECT_FALSE(checkWireParams(p, &err));
+  EXPECT_FALSE(err.empty());
+  p = WireParams();
+  p.confirm_hits = 9;
+  EXPECT_FALSE(checkWireParams(p, &err));
+}
+
+TEST(WireStage, StampGoingBackwardsStartsFreshTracks) {
+  const CameraModel cam = testing_scene::testCamera();
+  Scene s;
+  addBackground(&s);
+  s.add(headWire(5.0), true, true);
+  WireStage stage;
+  EdgeMap map;
+  WireFrameOutput out;
+  WireFrameInput in;
+  in.gravity_known = in.metric_scale = true;
+  in.ground_z_m = 0.0;
+  std::set<uint32_t> ids_before;
+  for (int k = 0; k < 6; ++k) {
+    in.stamp_s = 10.0 + k * kDt;
+    in.T_odom_cam = cameraPose({kSpeed * kDt * k, 0, kCamZ});
+    testing_scene::renderScene(s, cam, in.T_odom_cam, k, {}, &map);
+    stage.process(in, cam, map, &out);
+    for (const auto& w : out.wires) ids_before.insert(w.id);
+  }
+  ASSERT_EQ(ids_before.size(), 1u);
+  in.stamp_s = 5.0;  // backwards
+  testing_scene::renderScene(s, cam, in.T_odom_cam, 99, {}, &map);
+  stage.process(in, cam, map, &out);
+  EXPECT_TRUE(out.wires.empty());  // a new, not yet confirmed track
+  EXPECT_EQ(out.stats.tracks, 1);
+}
+
+}  // namespace
+}  // namespace twv
