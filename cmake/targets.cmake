@@ -115,6 +115,13 @@ foreach(t ${TWV_ROSTESTS})
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/run_rostest.sh ${CMAKE_BINARY_DIR} ${t})
   set_tests_properties(rostest_${n} PROPERTIES TIMEOUT 240)
 endforeach()
+# gtest of the ROS layer's message conversions (no ROS master): test/ros/*_test.cpp.
+file(GLOB TWV_ROS_GTESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/*_test.cpp)
+if(TWV_ROS_GTESTS AND TARGET thin_wire_vo_nodelet)
+  add_executable(test_ros_conversions ${TWV_ROS_GTESTS})
+  target_link_libraries(test_ros_conversions thin_wire_vo_nodelet GTest::gtest GTest::gtest_main pthread)
+  add_test(NAME test_ros_conversions COMMAND test_ros_conversions)
+endif()
 # Python/shell tests for tools: test/tools/*.sh|*.py, run with the build dir as argument.
 file(GLOB TWV_TOOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/tools/test_*)
 foreach(t ${TWV_TOOL_TESTS})
