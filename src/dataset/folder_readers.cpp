@@ -275,11 +275,12 @@ bool findPhoneLayout(const std::string& path, PhoneLayout* L, std::string* error
   }
   std::sort(L->images.begin(), L->images.end());
   std::string missing;
-  if (L->images.empty()) missing += " image files (.png/.jpg)";
+  auto need = [&missing](const std::string& what) { missing += (missing.empty() ? " " : ", ") + what; };
+  if (L->images.empty()) need("image files (.png/.jpg)");
   L->imu_csv = csvs.empty() ? "" : pick(csvs, {"imu", "sensor", "inertial"});
-  if (L->imu_csv.empty()) missing += csvs.empty() ? " an IMU *.csv" : " a single IMU *.csv (several found; name one imu*.csv)";
+  if (L->imu_csv.empty()) need(csvs.empty() ? "an IMU *.csv" : "a single IMU *.csv (several found; name one imu*.csv)");
   L->camera_yaml = yamls.empty() ? "" : pick(yamls, {"cam", "calib", "intrinsic"});
-  if (L->camera_yaml.empty()) missing += yamls.empty() ? " a camera *.yaml" : " a single camera *.yaml (several found)";
+  if (L->camera_yaml.empty()) need(yamls.empty() ? "a camera *.yaml" : "a single camera *.yaml (several found)");
   if (!missing.empty()) {
     *error = "missing" + missing;
     return false;
