@@ -199,6 +199,50 @@ class NodeIoTest(unittest.TestCase):
         s = self.d.wait_diag(lambda s: s.level == 0 and int(kv(s, "imu samples received")) == 150)
         self.assertIsNotNone(s, "diagnostics should be OK and count all 150 IMU samples")
 
+    def test_09_on_demand_outputs(self):
+        """~debug_image, ~markers, ~path, ~wires are built only with subscribers."""
+        from nav_msgs.msg import Path
+        from sensor_msgs.msg import Image, PointCloud2
+        from visualization_msgs.msg import MarkerArray
+        got = {}
+
+        def keep(name):
+            def cb(m):
+                got.setdefault(name, []).append(m)
+            return cb
+        subs = [rospy.Subscriber("/thin_wire_vo/debug_image", Image, keep("debug")),
+                rospy.Subscriber("/thin_wire_vo/markers", MarkerArray, keep("markers")),
+                rospy.Subscriber("/thin_wire_vo/path", Path, keep("path")),
+                rospy.Subscriber("/thin_wire_vo/wires", PointCloud2, keep("wires"))]
+        t0 = time.time()
+        while time.time() - t0 < 5 and not all(s.get_num_connections() for s in subs):
+            time.sleep(0.05)
+        time.sleep(0.3)
+        for _ in range(3):
+            img, info = self.next_frame()
+            self.assertIsNotNone(self.d.frame(img, info)["alerts"])
+        t0 = time.time()
+        while time.time() - t0 < 5 and not all(
+                any(m.header.stamp == img.header.stamp for m in got.get(k, []))
+                for k in ("debug", "path", "wires")):
+            time.sleep(0.02)
+        dbg = [m for m in got.get("debug", []) if m.header.stamp == img.header.stamp]
+        self.assertTrue(dbg, "no ~debug_image for the last frame")
+        self.assertEqual((dbg[0].encoding, dbg[0].width, dbg[0].height), ("bgr8", 320, 240))
+        self.assertEqual(dbg[0].header.frame_id, CAM_FRAME)
+        px = np.frombuffer(bytes(dbg[0].data), np.uint8).reshape(240, 320, 3).astype(int)
+        # edge points are drawn in colour on the grey image
+        self.assertGreater(int(np.count_nonzero(px.max(axis=2) - px.min(axis=2) > 60)), 50)
+        path = [m for m in got.get("path", []) if m.header.stamp == img.header.stamp]
+        self.assertTrue(path, "no ~path")
+        self.assertEqual(path[0].header.frame_id, "odom")
+        self.assertGreater(len(path[0].poses), 3)
+        self.assertTrue(got.get("markers"), "no ~markers")
+        self.assertEqual(got["markers"][-1].markers[0].action, 3)  # DELETEALL first
+        self.assertTrue(any(m.header.frame_id == "odom" for m in got.get("wires", [])))
+        for s in subs:
+            s.unregister()
+
 
 if __name__ == "__main__":
     rostest.rosrun("thin_wire_vo", "test_node_io", NodeIoTest, sys.argv)
