@@ -622,7 +622,11 @@ struct Renderer::Impl {
         const double len = std::sqrt(len2);
         if (len < 1e-9) continue;
         const float nx = static_cast<float>(-ey / len), ny = static_cast<float>(ex / len);
-        const double ext = 0.5 / len;  // half a pixel beyond the ends: no gaps at joints
+        // Half a pixel beyond the segment ends: no gaps on the outside of bends (coverage is
+        // max-combined per wire, so overlaps are not counted twice). At the two ends of the
+        // wire the band is cut off with a box filter along it instead.
+        const double ext = 0.5 / len;
+        const bool first = k == 0, last = k + 2 == P.size();
         for (int v = v0; v <= v1; ++v) {
           for (int u = u0; u <= u1; ++u) {
             const double qx = u - au, qy = v - av;
@@ -633,7 +637,9 @@ struct Renderer::Impl {
             const float w = static_cast<float>(fd * iz);
             const float dist = static_cast<float>(qx * nx + qy * ny);
             if (std::fabs(dist) > 0.5f * w + 1.0f) continue;
-            const float cov = bandCoverage(dist, w, nx, ny);
+            float cov = bandCoverage(dist, w, nx, ny);
+            if (first) cov *= clamp01(static_cast<float>(s * len + 0.5));
+            if (last) cov *= clamp01(static_cast<float>((1 - s) * len + 0.5));
             if (cov <= 0.f) continue;
             const int i = v * W + u;
             const float z = static_cast<float>(1.0 / iz);
