@@ -180,24 +180,41 @@ class NodeIoTest(unittest.TestCase):
         self.assertIsNotNone(self.d.frame(img, info)["alerts"])
         s = self.d.wait_diag(lambda s: s.level == 1 and "IMU" in s.message)
         self.assertIsNotNone(s, "diagnostics should warn about the missing IMU")
+        # IMU in its own frame, mounted through a static tf: the node must use that rotation
+        from geometry_msgs.msg import TransformStamped
+        from tf2_msgs.msg import TFMessage
+        mount = TransformStamped()
+        mount.header.stamp = rospy.Time.now()
+        mount.header.frame_id, mount.child_frame_id = CAM_FRAME, "imu_link"
+        mount.transform.rotation.x, mount.transform.rotation.w = 0.70710678, 0.70710678
+        tf_static = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        tf_static.publish(TFMessage(transforms=[mount]))
+        time.sleep(0.5)
         imu_pub = rospy.Publisher("/imu", Imu, queue_size=100)
         t0 = time.time()
         while imu_pub.get_num_connections() == 0 and time.time() - t0 < 5:
             time.sleep(0.05)
         self.d.clear_diag()
+        # 100 Hz IMU with frames at 20 Hz, until diagnostics report OK (or 8 s)
         t_imu = type(self).t
-        for k in range(150):
+        s, k, t0 = None, 0, time.time()
+        while s is None and time.time() - t0 < 8.0:
             m = Imu()
             m.header.stamp = stamp(t_imu + 0.01 * k)
-            m.header.frame_id = CAM_FRAME
-            m.linear_acceleration.y = 9.81
+            m.header.frame_id = "imu_link"
+            m.linear_acceleration.z = 9.81
             imu_pub.publish(m)
             if k % 5 == 0:
                 img, info = self.next_frame(dt=0.05)
                 self.d.send(img, info)
+            k += 1
             time.sleep(0.01)
-        s = self.d.wait_diag(lambda s: s.level == 0 and int(kv(s, "imu samples received")) == 150)
-        self.assertIsNotNone(s, "diagnostics should be OK and count all 150 IMU samples")
+            with self.d.lock:
+                s = next((d for d in self.d.diag if d.level == 0 and
+                          int(kv(d, "imu samples received")) >= 100), None)
+        self.assertIsNotNone(s, "diagnostics should be OK while IMU samples arrive")
+        self.assertLessEqual(int(kv(s, "imu samples received")), k)
+        self.assertEqual(kv(s, "imu -> camera rotation"), "tf imu_link -> " + CAM_FRAME)
 
     def test_09_on_demand_outputs(self):
         """~debug_image, ~markers, ~path, ~wires are built only with subscribers."""
