@@ -170,6 +170,32 @@ EvalReport evaluateRun(const EvalInput& in_const, const EvalParams& params) {
     r.notes.push_back("no estimated pose within half a frame period of a ground-truth stamp");
   if (r.traj.associated > 0 && !r.traj.sim3_valid)
     r.notes.push_back("ground-truth motion too small for a Sim3 scale: sim3 metrics are null");
+  // Gravity error only where the run says odom is gravity aligned (DESIGN: odom is z-up
+  // once the IMU has given gravity), when timing.csv reports it per frame.
+  const int c_stamp = [&] {
+    for (size_t c = 0; c < in.timing.columns.size(); ++c)
+      if (isStampColumn(in.timing.columns[c])) return static_cast<int>(c);
+    return -1;
+  }();
+  const int c_grav = in.have_timing ? in.timing.column("gravity_known") : -1;
+  if (c_stamp >= 0 && c_grav >= 0 && !in.est.empty()) {
+    std::vector<std::pair<double, bool>> known;  // (stamp, gravity_known), sorted
+    for (const auto& row : in.timing.rows)
+      if (std::isfinite(row[c_stamp])) known.emplace_back(row[c_stamp], row[c_grav] > 0.5);
+    std::sort(known.begin(), known.end());
+    std::vector<char> mask(in.est.size(), 0);
+    for (size_t i = 0; i < in.est.size(); ++i) {
+      auto it = std::lower_bound(known.begin(), known.end(), std::make_pair(in.est[i].t - tol, false));
+      mask[i] = it != known.end() && std::abs(it->first - in.est[i].t) <= tol && it->second;
+    }
+    r.traj.gravity_error_deg = gravityErrorDeg(in.est, in.gt, r.traj.pairs, &mask,
+                                               &r.traj.gravity_error_max_deg, &r.traj.gravity_pairs);
+    r.gravity_source = "frames with gravity_known = 1 (timing.csv)";
+    if (r.traj.gravity_pairs == 0 && r.traj.associated > 0)
+      r.notes.push_back("the run never reports gravity_known: gravity_error_deg is null");
+  } else if (r.traj.associated > 0) {
+    r.gravity_source = "all associated frames";
+  }
   if (in.frames_total > 0 && in.frames_tracked >= 0) {
     r.tracked_fraction = static_cast<double>(in.frames_tracked) / in.frames_total;
     r.tracked_source = "summary.json";
@@ -182,7 +208,8 @@ EvalReport evaluateRun(const EvalInput& in_const, const EvalParams& params) {
   if (in.have_timing) {
     for (size_t c = 0; c < in.timing.columns.size(); ++c) {
       const std::string& name = in.timing.columns[c];
-      if (isStampColumn(name) || name == "frame" || name == "seq") continue;
+      // Only per-stage times (the file may also carry counts and states).
+      if (name.size() < 3 || name.compare(name.size() - 3, 3, "_ms") != 0) continue;
       r.timing_median_ms.emplace_back(name, median(in.timing.values(static_cast<int>(c))));
     }
     const double total = median(in.timing.values(in.timing.column("total_ms")));
@@ -235,9 +262,11 @@ std::string reportToJson(const EvalReport& r) {
   j.num("rpe_1s_trans_percent", t.rpe_trans_percent).num("rpe_1s_trans_m", t.rpe_trans_m);
   j.num("rpe_1s_rot_deg", t.rpe_rot_deg).integer("rpe_pairs", t.rpe_pairs);
   j.num("gravity_error_deg", t.gravity_error_deg).num("gravity_error_max_deg", t.gravity_error_max_deg);
+  j.integer("gravity_pairs", t.gravity_pairs);
   if (hw) j.integer("hazard_wires", w.hazard_wires);
   else j.num("hazard_wires", kNaN);
   j.num("wire_recall", hw ? w.wire_recall : kNaN).num("wire_recall_2s", hw ? w.wire_recall_2s : kNaN);
+  j.integer("hazard_detected", w.detected).integer("hazard_detected_2s", w.detected_2s);
   j.num("mean_lead_time_s", hw ? w.mean_lead_time_s : kNaN);
   if (hw) j.integer("false_alert_events", w.false_alert_events);
   else j.num("false_alert_events", kNaN);
@@ -253,6 +282,7 @@ std::string reportToJson(const EvalReport& r) {
   for (const auto& [name, v] : r.timing_median_ms) j.num(name.c_str(), v);
   j.end();
   j.str("span_source", r.span_source).str("tracked_source", r.tracked_source);
+  j.str("gravity_source", r.gravity_source);
   j.beginObject("alignment");
   j.boolean("sim3_valid", t.sim3_valid).num("sim3_scale", t.sim3_valid ? t.T_gt_est_sim3.s : kNaN);
   j.end();

@@ -129,6 +129,25 @@ double pathLength(const Trajectory& traj, double t0, double t1) {
   return len;
 }
 
+double gravityErrorDeg(const Trajectory& est, const Trajectory& gt, const std::vector<PosePair>& pairs,
+                       const std::vector<char>* est_mask, double* max_deg, int* n) {
+  double sum = 0, mx = 0;
+  int used = 0;
+  for (const auto& pr : pairs) {
+    if (est_mask && (pr.est >= static_cast<int>(est_mask->size()) || !(*est_mask)[pr.est])) continue;
+    // The fixed frame's up axis expressed in the camera, for both.
+    const Eigen::Vector3d up_est = est[pr.est].q.conjugate() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d up_gt = gt[pr.gt].q.conjugate() * Eigen::Vector3d::UnitZ();
+    const double a = std::acos(std::max(-1.0, std::min(1.0, up_est.dot(up_gt)))) * kRadToDeg;
+    sum += a;
+    mx = std::max(mx, a);
+    ++used;
+  }
+  if (n) *n = used;
+  if (max_deg) *max_deg = used ? mx : kNaN;
+  return used ? sum / used : kNaN;
+}
+
 TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajectory& gt,
                                            double max_dt_s, const TrajectoryParams& params) {
   TrajectoryMetrics m;
@@ -147,21 +166,9 @@ TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajecto
     dst.push_back(gt[pr.gt].p);
   }
 
-  // Gravity (tilt) error: the world/odom up axis seen from the camera, per pair. Needs no
-  // alignment since both fixed frames are meant to be z-up.
-  {
-    double sum = 0, mx = 0;
-    for (const auto& pr : m.pairs) {
-      const Eigen::Vector3d up_est = est[pr.est].q.conjugate() * Eigen::Vector3d::UnitZ();
-      const Eigen::Vector3d up_gt = gt[pr.gt].q.conjugate() * Eigen::Vector3d::UnitZ();
-      const double c = std::max(-1.0, std::min(1.0, up_est.dot(up_gt)));
-      const double a = std::acos(c) * kRadToDeg;
-      sum += a;
-      mx = std::max(mx, a);
-    }
-    m.gravity_error_deg = sum / m.pairs.size();
-    m.gravity_error_max_deg = mx;
-  }
+  // Gravity (tilt) error: needs no alignment since both fixed frames are meant to be z-up.
+  m.gravity_error_deg = gravityErrorDeg(est, gt, m.pairs, nullptr, &m.gravity_error_max_deg,
+                                        &m.gravity_pairs);
 
   // Rigid alignment.
   if (m.pairs.size() < 3 || !umeyamaAlign(src, dst, false, &m.T_gt_est_se3)) {

@@ -302,3 +302,37 @@ TEST(EvaluateRun, RunSpanTrackedFractionAndRelativeContactTimes) {
 }  // namespace
 }  // namespace eval
 }  // namespace twv
+
+namespace twv {
+namespace eval {
+namespace {
+
+TEST(EvaluateRun, GravityErrorOnlyWhereTheRunKnowsGravity) {
+  EvalInput in;
+  in.gt = straightWalk(4.0);
+  in.est = in.gt;
+  // First half: odom = first camera frame (not gravity aligned, 90 deg off); then aligned.
+  const Eigen::Quaterniond tilt(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()));
+  const size_t half = in.est.size() / 2;
+  for (size_t k = 0; k < half; ++k) in.est[k].q = tilt * in.est[k].q;
+  const EvalReport all = evaluateRun(in, EvalParams());
+  EXPECT_NEAR(all.traj.gravity_error_deg, 90.0 * half / in.est.size(), 1e-6);
+
+  in.have_timing = true;
+  in.timing.columns = {"stamp", "total_ms", "gravity_known"};
+  for (size_t k = 0; k < in.est.size(); ++k)
+    in.timing.rows.push_back({in.est[k].t, 10.0, k < half ? 0.0 : 1.0});
+  const EvalReport masked = evaluateRun(in, EvalParams());
+  EXPECT_NEAR(masked.traj.gravity_error_deg, 0.0, 1e-6);
+  EXPECT_EQ(masked.traj.gravity_pairs, static_cast<int>(in.est.size() - half));
+  ASSERT_EQ(masked.timing_median_ms.size(), 1u);  // gravity_known is not a time
+  EXPECT_EQ(masked.timing_median_ms[0].first, "total_ms");
+
+  for (auto& row : in.timing.rows) row[2] = 0.0;
+  const EvalReport never = evaluateRun(in, EvalParams());
+  EXPECT_TRUE(std::isnan(never.traj.gravity_error_deg));
+}
+
+}  // namespace
+}  // namespace eval
+}  // namespace twv

@@ -43,7 +43,7 @@ struct EvalReport {
   double frame_period_s = kNaN;
   int frames = 0;                        // GT camera frames inside the run span
   double tracked_fraction = kNaN;
-  std::string span_source, tracked_source;
+  std::string span_source, tracked_source, gravity_source;
   TrajectoryMetrics traj;
   bool have_wires = false;
   WireMetrics wires;

@@ -82,9 +82,16 @@ struct TrajectoryMetrics {
   double rpe_rot_deg = kNaN;          // mean rotation angle of the error, deg
   double gravity_error_deg = kNaN;    // mean angle between estimated and true up, in cam
   double gravity_error_max_deg = kNaN;
+  int gravity_pairs = 0;              // pairs the gravity error is computed over
   std::vector<PosePair> pairs;
   std::vector<Eigen::Vector3d> est_aligned;  // estimate positions in GT frame (Sim3, else SE3)
 };
+
+// Mean and max angle (deg) between the estimated and the true up axis seen from the camera,
+// over the associated pairs whose estimate index has est_mask[i] != 0 (all if no mask).
+// NaN if no pair qualifies; *n (optional) receives the number of pairs used.
+double gravityErrorDeg(const Trajectory& est, const Trajectory& gt, const std::vector<PosePair>& pairs,
+                       const std::vector<char>* est_mask, double* max_deg, int* n);
 
 TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajectory& gt,
                                            double max_dt_s, const TrajectoryParams& params);
