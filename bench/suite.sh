@@ -105,7 +105,7 @@ run_one() {
   mkdir -p "$run"
   fail() { echo "FAIL $1" > "$run/status"; echo "suite: $name: FAIL $1" >&2; }
   # 1. render (cached; rendered into a temporary folder, renamed when complete)
-  if [ ! -f "$gt/.complete" ]; then
+  if [ ! -f "$gt/.complete" ] || [ ! -f "$gt/groundtruth.tum" ] || [ ! -f "$gt/walk.bag" ]; then
     local tmp=$gt.tmp.$$
     rm -rf "$tmp"
     local fr=()
