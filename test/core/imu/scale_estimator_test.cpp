@@ -1,0 +1,206 @@
+// Metric scale from the accelerometer on a simulated walk with a noisy IMU and a noisy VO.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "scale_sim.h"
+
+namespace twv {
+namespace {
+
+using namespace testing_imu;
+
+double relErr(double s, double truth) { return std::abs(s / truth - 1.0); }
+
+const ScaleSimPoint& at(const std::vector<ScaleSimPoint>& r, double t) {
+  for (const auto& x : r)
+    if (x.t >= t) return x;
+  return r.back();
+}
+
+// Walking with gait accelerations of a few 0.1 m/s^2 (5 mm bob at 2 Hz: 0.8 m/s^2 peak),
+// phone-grade IMU noise and biases, 1 mm / 0.1 deg VO noise, 0.3 deg gravity misalignment,
+// lever arm and camera-IMU rotation: within 3 % from 5 s on.
+TEST(ScaleEstimator, RecoversKnownScaleWhileWalking) {
+  ImuParams p;
+  ScaleSimConfig c = defaultScaleSim();
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    c.seed = seed;
+    const auto r = runScaleSim(c, p);
+    double worst = 0.0;
+    int beyond_3sigma = 0, checked = 0;
+    for (const auto& x : r) {
+      if (x.t < 5.0) continue;
+      ASSERT_TRUE(x.est.valid) << "seed " << seed << " t " << x.t;
+      worst = std::max(worst, relErr(x.est.scale, c.true_scale));
+      ++checked;
+      beyond_3sigma += std::abs(x.est.scale - c.true_scale) > 3.0 * x.est.sigma;
+    }
+    const ScaleEstimate& e = r.back().est;
+    std::printf("seed %u: worst scale error after 5 s %.2f %%, final %.2f %% (sigma %.2f %%, conf %.2f)\n",
+                seed, 100 * worst, 100 * relErr(e.scale, c.true_scale), 100 * e.rel_sigma, e.confidence);
+    EXPECT_LT(worst, 0.03) << "seed " << seed;
+    EXPECT_LT(relErr(e.scale, c.true_scale), 0.01);
+    EXPECT_EQ(beyond_3sigma, 0) << "reported sigma too optimistic, of " << checked;
+    EXPECT_TRUE(e.converged);
+    EXPECT_GT(e.confidence, 0.6);
+    EXPECT_LT(e.rel_sigma, 0.03);
+    EXPECT_GT(e.excitation_mps2, 0.3);
+    EXPECT_LT((e.accel_bias - c.noise.accel_bias).norm(), 0.05) << e.accel_bias.transpose();
+    EXPECT_EQ(e.skipped, 0);
+  }
+}
+
+TEST(ScaleEstimator, StrongerGaitConvergesFaster) {
+  ImuParams p;
+  ScaleSimConfig c = defaultScaleSim();
+  c.motion = walking(0.02);  // 2 cm bob: 3 m/s^2 peak, typical of a head-worn camera
+  const auto r = runScaleSim(c, p);
+  EXPECT_TRUE(at(r, 3.0).est.converged);
+  for (const auto& x : r) {
+    if (x.t >= 3.0) {
+      EXPECT_LT(relErr(x.est.scale, c.true_scale), 0.02) << x.t;
+    }
+  }
+}
+
+TEST(ScaleEstimator, NoExcitationGivesNoConfidentScale) {
+  ImuParams p;
+  ScaleSimConfig c = defaultScaleSim();
+  // Gliding at constant velocity and attitude: accelerations are pure noise.
+  c.motion = [](double t) {
+    Pose P;
+    P.R_w_imu = ypr(0.1, 0.2, 0.0);
+    P.p_w_imu = Eigen::Vector3d(1.2 * t, 0.1 * t, 1.5);
+    return P;
+  };
+  c.duration_s = 15.0;
+  const auto r = runScaleSim(c, p);
+  for (const auto& x : r) {
+    EXPECT_FALSE(x.est.converged) << x.t;
+    EXPECT_LT(x.est.confidence, 0.2) << x.t;
+  }
+  EXPECT_LT(r.back().est.excitation_mps2, 0.1);
+}
+
+// Stopping after 10 s of walking: no new information on the scale, and the estimate holds.
+TEST(ScaleEstimator, HoldsSteadyWhileStanding) {
+  ImuParams p;
+  ScaleSimConfig c = defaultScaleSim();
+  const Motion walk = walking(0.005);
+  c.motion = [walk](double t) {
+    // Time warp: tau' goes smoothly from 1 to 0 after 10 s (stop within ~1 s).
+    const double tau = t < 10.0 ? t : 10.0 + 0.3 * (1.0 - std::exp(-(t - 10.0) / 0.3));
+    return walk(tau);
+  };
+  c.duration_s = 30.0;
+  const auto r = runScaleSim(c, p);
+  const ScaleEstimate& walking_end = at(r, 10.0).est;
+  ASSERT_TRUE(walking_end.converged);
+  for (const auto& x : r) {
+    if (x.t < 12.0) continue;
+    EXPECT_TRUE(x.est.valid) << x.t;
+    EXPECT_LT(std::abs(x.est.scale / walking_end.scale - 1.0), 0.01) << x.t;
+    EXPECT_LT(relErr(x.est.scale, c.true_scale), 0.03) << x.t;
+  }
+  EXPECT_LT(r.back().est.rel_sigma, 1.5 * walking_end.rel_sigma);
+}
+
+// Clipped accelerometer plateaus (4 g range, 30 ms bursts every 2 s) are flagged by the buffer
+// and the triplets over them are skipped; without the flags the estimate is off.
+TEST(ScaleEstimator, SaturatedSamplesAreExcluded) {
+  ScaleSimConfig c = defaultScaleSim();
+  c.corrupt = [](int n, ImuSample* s) {
+    if (n % 400 >= 200 && n % 400 < 206) s->accel.x() = 39.2;
+  };
+  ImuParams p;
+  ImuBuffer buf(p);
+  const auto r = runScaleSim(c, p, &buf);
+  EXPECT_GT(buf.stats().accel_saturated, 0);
+  EXPECT_GT(r.back().est.skipped, 100);
+  double worst = 0.0;
+  for (const auto& x : r)
+    if (x.t >= 5.0) worst = std::max(worst, relErr(x.est.scale, c.true_scale));
+  EXPECT_LT(worst, 0.03);
+
+  ImuParams blind = p;  // no saturation detection at all
+  blind.accel_saturation_mps2 = 1e9;
+  blind.clip_run_samples = 1000000;
+  const auto rb = runScaleSim(c, blind);
+  EXPECT_EQ(rb.back().est.skipped, 0);
+  double worst_blind = 0.0;
+  for (const auto& x : rb)
+    if (x.t >= 5.0) worst_blind = std::max(worst_blind, x.est.valid ? relErr(x.est.scale, c.true_scale) : 1.0);
+  std::printf("clipping: worst error %.2f %% excluded, %.2f %% if used\n", 100 * worst, 100 * worst_blind);
+  EXPECT_GT(worst_blind, worst);
+}
+
+// 0.5 s without IMU samples: the frames across it carry invalid deltas, triplets spanning
+// them are skipped, and the estimate carries on.
+TEST(ScaleEstimator, ImuGapIsSkipped) {
+  ScaleSimConfig c = defaultScaleSim();
+  c.corrupt = [](int, ImuSample* s) {
+    if (s->t > 10.0 && s->t < 10.5) s->t = std::numeric_limits<double>::quiet_NaN();  // dropped
+  };
+  ImuParams p;
+  ImuBuffer buf(p);
+  const auto r = runScaleSim(c, p, &buf);
+  EXPECT_EQ(buf.stats().dropped_nonfinite, 99);
+  EXPECT_GT(r.back().est.skipped, 10);
+  for (const auto& x : r) {
+    if (x.t >= 5.0) {
+      EXPECT_LT(relErr(x.est.scale, c.true_scale), 0.03) << x.t;
+    }
+  }
+}
+
+// IMU clock 40 ms ahead of the camera clock, known through time_offset_s.
+TEST(ScaleEstimator, ConstantTimeOffset) {
+  ScaleSimConfig c = defaultScaleSim();
+  c.corrupt = [](int, ImuSample* s) { s->t += 0.04; };
+  ImuParams p;
+  p.time_offset_s = 0.04;
+  const auto r = runScaleSim(c, p);
+  for (const auto& x : r) {
+    if (x.t >= 5.0) {
+      EXPECT_LT(relErr(x.est.scale, c.true_scale), 0.03) << x.t;
+    }
+  }
+  EXPECT_EQ(r.back().est.skipped, 0);
+  EXPECT_TRUE(r.back().est.converged);
+}
+
+TEST(ScaleEstimator, RescaleVisualIsExact) {
+  ImuParams p;
+  ScaleEstimator est(p);
+  ScaleSimConfig c = defaultScaleSim();
+  c.duration_s = 8.0;
+  runScaleSim(c, p, nullptr, &est);
+  const ScaleEstimate before = est.estimate();
+  ASSERT_TRUE(before.valid);
+  est.rescaleVisual(2.5);  // visual units are now 2.5x larger numbers
+  EXPECT_NEAR(est.estimate().scale, before.scale / 2.5, 1e-9 * before.scale);
+  EXPECT_NEAR(est.estimate().rel_sigma, before.rel_sigma, 1e-9);
+  EXPECT_LT((est.estimate().accel_bias - before.accel_bias).norm(), 1e-9);
+  est.reset();
+  EXPECT_FALSE(est.estimate().valid);
+}
+
+TEST(ScaleEstimator, BadFramesAreIgnored) {
+  ImuParams p;
+  ScaleEstimator est(p);
+  ImuDelta none;
+  est.addFrame(1.0, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(), none);
+  est.addFrame(1.0, Eigen::Vector3d::Ones(), Eigen::Matrix3d::Identity(), none);   // same stamp
+  est.addFrame(0.5, Eigen::Vector3d::Ones(), Eigen::Matrix3d::Identity(), none);   // older
+  est.addFrame(std::numeric_limits<double>::quiet_NaN(), Eigen::Vector3d::Ones(), Eigen::Matrix3d::Identity(), none);
+  est.addFrame(1.1, Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
+               Eigen::Matrix3d::Identity(), none);
+  for (int k = 0; k < 100; ++k)
+    est.addFrame(2.0 + k * 0.033, Eigen::Vector3d(k, 0, 0), Eigen::Matrix3d::Identity(), none);
+  EXPECT_FALSE(est.estimate().valid);
+  EXPECT_EQ(est.estimate().triplets, 0);
+}
+
+}  // namespace
+}  // namespace twv
