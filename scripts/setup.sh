@@ -18,6 +18,7 @@ PKGS=(
   python3-diagnostic-msgs python3-std-srvs python3-tf2-msgs python3-visualization-msgs
   librostest-dev rosbash
   libeigen3-dev libopencv-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev
+  clang libclang-rt-14-dev
 )
 missing=()
 for p in "${PKGS[@]}"; do
