@@ -17,11 +17,13 @@ namespace {
 
 const char* kUsage =
     "usage: evaluate --groundtruth DIR|FILE.tum --run OUT [--json FILE] [--plots PNG_DIR]\n"
-    "                [--set NAME=VALUE]... [--quiet]\n"
+    "                [--gt-body-to-cam SENSOR_YAML] [--set NAME=VALUE]... [--quiet]\n"
     "  --groundtruth  folder with groundtruth.tum [+ wires.yaml, mav0/cam0/data.csv], or a .tum\n"
     "  --run          folder with trajectory.tum [+ alerts.csv, timing.csv, summary.json]\n"
     "  --json         output JSON (default OUT/eval.json)\n"
     "  --plots        folder for topview.png and alert_timeline.png\n"
+    "  --gt-body-to-cam  EuRoC sensor.yaml whose T_BS turns body (IMU) ground truth into\n"
+    "                 camera poses (EuRoC groundtruth is of the body; synth_walk's is of the camera)\n"
     "  --set          override a scoring parameter (see --list-params)\n"
     "  --list-params  print the scoring parameters and their defaults\n"
     "  --quiet        no table on stdout\n"
@@ -54,7 +56,7 @@ struct ListVisitor {
 
 int main(int argc, char** argv) {
   using namespace twv::eval;
-  std::string gt_path, run_dir, json_path, plots_dir;
+  std::string gt_path, run_dir, json_path, plots_dir, tbs_path;
   bool quiet = false;
   EvalParams params;
   for (int i = 1; i < argc; ++i) {
@@ -79,6 +81,8 @@ int main(int argc, char** argv) {
       if (!value(&json_path)) return die("--json needs a value");
     } else if (a == "--plots") {
       if (!value(&plots_dir)) return die("--plots needs a value");
+    } else if (a == "--gt-body-to-cam") {
+      if (!value(&tbs_path)) return die("--gt-body-to-cam needs a value");
     } else if (a == "--set") {
       std::string kv;
       if (!value(&kv)) return die("--set needs NAME=VALUE");
@@ -105,6 +109,12 @@ int main(int argc, char** argv) {
     std::string err;
     std::vector<std::string> load_notes;
     if (!loadGroundTruth(gt_path, &in, &err)) return die(err);
+    if (!tbs_path.empty()) {
+      Eigen::Isometry3d T_body_cam;
+      if (!loadEurocTBS(tbs_path, &T_body_cam, &err)) return die(err);
+      applyBodyToCamera(T_body_cam, &in.gt);
+      load_notes.push_back("ground truth moved from the body to the camera with T_BS of " + tbs_path);
+    }
     if (!loadRun(run_dir, &in, &load_notes, &err)) return die(err);
 
     EvalReport rep = evaluateRun(in, params);

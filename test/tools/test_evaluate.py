@@ -50,9 +50,20 @@ def rot_from_quat(q):
 
 
 def quat_from_rot(R):
-    # Valid for the rotations used here (trace > -1).
-    w = math.sqrt(max(0.0, 1 + R[0][0] + R[1][1] + R[2][2])) / 2
-    return (w, (R[2][1] - R[1][2]) / (4 * w), (R[0][2] - R[2][0]) / (4 * w), (R[1][0] - R[0][1]) / (4 * w))
+    """(w, x, y, z) of a rotation matrix (Shepperd: the largest component first)."""
+    tr = R[0][0] + R[1][1] + R[2][2]
+    if tr > 0:
+        w = math.sqrt(1 + tr) / 2
+        return (w, (R[2][1] - R[1][2]) / (4 * w), (R[0][2] - R[2][0]) / (4 * w), (R[1][0] - R[0][1]) / (4 * w))
+    i = max(range(3), key=lambda k: R[k][k])
+    j, k = (i + 1) % 3, (i + 2) % 3
+    v = math.sqrt(max(0.0, 1 + R[i][i] - R[j][j] - R[k][k])) / 2
+    q = [0.0, 0.0, 0.0]
+    q[i] = v
+    q[j] = (R[j][i] + R[i][j]) / (4 * v)
+    q[k] = (R[k][i] + R[i][k]) / (4 * v)
+    w = (R[k][j] - R[j][k]) / (4 * v)
+    return (w, q[0], q[1], q[2])
 
 
 # Camera optical frame looking along world +x: cam x = -y_world, cam y = -z_world, cam z = +x_world.
@@ -213,6 +224,40 @@ def main():
                    j2["wire_recall"] is None and j2["false_alerts_per_10min"] is None and j2["hazard_wires"] is None)
         check("trajectory metrics still computed", j2["scale_error_percent"], -50.0, 1e-4)
         check("tracked fraction from GT rate", j2["tracked_fraction"], (N - 30) / N)
+
+    # Body-frame ground truth (EuRoC style) + T_BS: moved to the camera, same scores.
+    body = os.path.join(root, "gt_body")
+    os.makedirs(body, exist_ok=True)
+    yaw = math.radians(90)  # sensor rotated 90 deg about body z, 5 cm lever arm
+    R_bs = [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
+    t_bs = [0.05, -0.02, 0.01]
+    with open(os.path.join(body, "sensor.yaml"), "w") as f:
+        f.write("%YAML:1.0\nT_BS:\n  cols: 4\n  rows: 4\n  data: [" +
+                ", ".join(str(v) for r_, t_ in zip(R_bs, t_bs) for v in (*r_, t_)) + ", 0, 0, 0, 1]\n")
+    # T_world_body = T_world_cam * T_BS^-1
+    R_sb = [[R_bs[j][i] for j in range(3)] for i in range(3)]
+    t_sb = [-sum(R_sb[i][j] * t_bs[j] for j in range(3)) for i in range(3)]
+    R_wb = [[sum(R_WORLD_CAM[i][k] * R_sb[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    q_wb = quat_from_rot(R_wb)
+    with open(os.path.join(body, "groundtruth_body.tum"), "w") as f:
+        for k in range(N):
+            t = k / FPS
+            p = [SPEED * t + sum(R_WORLD_CAM[0][j] * t_sb[j] for j in range(3)),
+                 sum(R_WORLD_CAM[1][j] * t_sb[j] for j in range(3)),
+                 CAM_H + sum(R_WORLD_CAM[2][j] * t_sb[j] for j in range(3))]
+            f.write(tum_line(t, p, q_wb))
+    jpath = os.path.join(root, "gt_body.json")
+    rc, out, err = run_eval(exe, "--groundtruth", os.path.join(body, "groundtruth_body.tum"), "--gt-body-to-cam",
+                            os.path.join(body, "sensor.yaml"), "--run", run, "--json", jpath, "--quiet")
+    check_true("body ground truth + --gt-body-to-cam evaluates", rc == 0, err)
+    if rc == 0:
+        with open(jpath) as f:
+            j3 = json.load(f)
+        check("body GT: ate_sim3_rmse_m", j3["ate_sim3_rmse_m"], 0.0, 1e-5)
+        check("body GT: scale_error_percent", j3["scale_error_percent"], -50.0, 1e-4)
+        check("body GT: gravity_error_deg", j3["gravity_error_deg"], 0.0, 1e-3)
+    expect_error(exe, "bad T_BS file", ["--groundtruth", gt, "--run", run, "--gt-body-to-cam",
+                                        os.path.join(gt, "wires.yaml")], "T_BS")
 
     # Bad input: one line on stderr, non-zero exit.
     expect_error(exe, "missing gt folder", ["--groundtruth", os.path.join(root, "nope"), "--run", run], "not found")

@@ -3,6 +3,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace twv {
 namespace eval {
@@ -24,6 +26,42 @@ bool endsWith(const std::string& s, const std::string& suffix) {
 }
 
 }  // namespace
+
+bool loadEurocTBS(const std::string& path, Eigen::Isometry3d* T, std::string* error) {
+  std::ifstream f(path);
+  if (!f) return fail(error, "cannot open " + path);
+  std::stringstream text;
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("%YAML", 0) != 0) text << line << "\n";
+  try {
+    const YAML::Node n = YAML::Load(text.str())["T_BS"]["data"];
+    if (!n || !n.IsSequence() || n.size() != 16) return fail(error, path + ": T_BS/data must have 16 numbers");
+    Eigen::Matrix4d M;
+    for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = n[i].as<double>();
+    const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
+    if (!M.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-3 ||
+        R.determinant() < 0)
+      return fail(error, path + ": T_BS is not a rigid transform");
+    T->setIdentity();
+    T->linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+    T->translation() = M.topRightCorner<3, 1>();
+  } catch (const std::exception& e) {
+    return fail(error, path + ": unreadable (" + std::string(e.what()) + ")");
+  }
+  return true;
+}
+
+void applyBodyToCamera(const Eigen::Isometry3d& T_body_cam, Trajectory* gt) {
+  for (auto& p : *gt) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = p.q.toRotationMatrix();
+    T.translation() = p.p;
+    const Eigen::Isometry3d T_world_cam = T * T_body_cam;
+    p.p = T_world_cam.translation();
+    p.q = Eigen::Quaterniond(T_world_cam.linear()).normalized();
+  }
+}
 
 bool loadWiresYaml(const std::string& path, std::vector<GtWire>* wires, std::string* error) {
   wires->clear();
