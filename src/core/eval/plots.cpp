@@ -76,7 +76,7 @@ void drawAxes(cv::Mat& img, const Axes& ax, const std::string& xlabel, const std
   for (double x = std::ceil(ax.x0 / sx) * sx; x <= ax.x1 + 1e-9; x += sx) {
     const int px = ax.map(x, 0).x;
     cv::line(roi, {px, 0}, {px, ax.area.height}, kGrid, 1);
-    const std::string s = num(x, decx);
+    const std::string s = num(std::abs(x) < 1e-9 ? 0.0 : x, decx);
     const cv::Size ts = textSize(s);
     text(img, s, {ax.area.x + px - ts.width / 2, ax.area.br().y + 18});
     cv::line(img, {ax.area.x + px, ax.area.br().y}, {ax.area.x + px, ax.area.br().y + 5}, kAxis);
