@@ -6,6 +6,7 @@
 #include <tf2_eigen/tf2_eigen.h>
 
 #include <algorithm>
+#include <exception>
 #include <set>
 #include <sstream>
 
@@ -197,7 +198,15 @@ void VoNodelet::onImage(const sensor_msgs::ImageConstPtr& img,
   }
 
   twv::FrameResult r;
-  const twv::FrameStatus st = pipeline_->processFrame(img->header.stamp.toSec(), gray, &r);
+  twv::FrameStatus st;
+  try {
+    st = pipeline_->processFrame(img->header.stamp.toSec(), gray, &r);
+  } catch (const std::exception& e) {
+    // A bug or an OpenCV assertion in the core must not take the node (and the user's
+    // warnings) down: reset and go on with the next frame.
+    pipeline_->reset(std::string("pipeline exception: ") + e.what());
+    return badInput(std::string("pipeline exception: ") + e.what());
+  }
   switch (st) {
     case twv::FrameStatus::kProcessed:
       break;
@@ -273,7 +282,9 @@ void VoNodelet::publishOutputs(const twv::FrameResult& r, const sensor_msgs::Ima
 
   Eigen::Isometry3d T_cam_base;
   std::string child;
-  if (cameraToBase(&T_cam_base, &child)) {
+  const bool pose_ok = r.T_odom_cam.matrix().allFinite();
+  if (!pose_ok) NODELET_ERROR_THROTTLE(5.0, "non-finite pose from the pipeline: not published");
+  if (pose_ok && cameraToBase(&T_cam_base, &child)) {
     auto odom = boost::make_shared<nav_msgs::Odometry>();
     twv::toOdometryMsg(r, T_cam_base, h_odom, child, odom.get());
     odom_pub_.publish(odom);
