@@ -10,18 +10,19 @@ general:
 edges:
   sigma0: 1  # px, fine Gaussian sigma; the gradient is taken on this scale
   sigma1: 1.6  # px, coarse Gaussian sigma of the difference of Gaussians
-  target_points: 6000  # edge points the threshold controller holds (at 752x480; scaled with image area)
+  target_points: 6000  # edge points kept after filtering that the threshold controller holds (at 752x480; scaled with image area)
   initial_threshold: 8  # grey/px, starting gradient-norm threshold
   min_threshold: 1  # grey/px, lower bound of the automatic threshold
   max_threshold: 200  # grey/px, upper bound of the automatic threshold
   controller_gain: 0.5  # 0..1, fraction of the log point-count error corrected per frame
   dog_slope_ratio: 0.05  # minimal DoG slope across the edge relative to the gradient norm
+  hysteresis_ratio: 0.5  # 0..1, points down to this x the threshold are kept if their chain holds a point above it (1 = off)
   max_link_distance: 3  # px, search range along the edge tangent when linking
   link_max_angle_deg: 30  # deg, max gradient-direction difference of linked points
   min_chain_length: 10  # points; chains shorter than this are removed (small-component filter)
   wire_min_length_px: 40  # px, minimal arc length of a 2D wire candidate
-  wire_max_curvature: 0.08  # 1/px, max mean absolute curvature of a wire candidate
-  wire_max_ridge_width_px: 6  # px, max width of a wire ridge (distance to the opposite-polarity edge)
+  wire_max_curvature: 0.05  # 1/px, max mean absolute curvature of a wire candidate
+  wire_max_ridge_width_px: 10  # px, max width of a wire ridge (distance to the opposite-polarity edge)
   wire_min_pair_fraction: 0.6  # fraction of a candidate's points that must have an opposite-polarity partner
 tracking:
   max_points: 1200  # points used by tracking at the finest level (budget, best-constrained first)

@@ -152,21 +152,25 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   const auto l1_bound = [](float v) {
     return static_cast<uint16_t>(std::min(65535.f, std::floor(v * kGradUnit)));
   };
-  const uint16_t lo_l1 = l1_bound(lo), th_l1 = l1_bound(th);
+  // Weak points (hysteresis): kept only in chains that also hold a point above threshold.
+  const float weak =
+      th * static_cast<float>(std::min(std::max(params_.hysteresis_ratio, 0.0), 1.0));
+  const float weak2 = (weak * kGradUnit) * (weak * kGradUnit);
+  const uint16_t lo_l1 = l1_bound(std::min(lo, weak)), weak_l1 = l1_bound(weak);
   const float slope_ratio =
       static_cast<float>(params_.dog_slope_ratio) * (edges_internal::kBlurScale / kGradUnit);
   const int stride = static_cast<int>(dog_.step1());
   flags_.assign(static_cast<size_t>(width + 7) / 8 * 8, 0);  // whole 8-byte words
-  int candidates = 0, flagged = 0;
+  int candidates = 0, flagged = 0, strong = 0;
   for (int y = 2; y + 2 < height; ++y) {
     const bool sampled = (y % kSubRows) == 0;
-    const float min_n2 = sampled ? lo2 : th2;
+    const float min_n2 = sampled ? std::min(lo2, weak2) : weak2;
     const int16_t* gm = g0_.ptr<int16_t>(y - 1);
     const int16_t* g = g0_.ptr<int16_t>(y);
     const int16_t* gp = g0_.ptr<int16_t>(y + 1);
     const int16_t* d = dog_.ptr<int16_t>(y);
     prefilterRow(gm, g, gp, dog_.ptr<int16_t>(y - 1), d, dog_.ptr<int16_t>(y + 1), 2, width - 2,
-                 sampled ? lo_l1 : th_l1, flags_.data());
+                 sampled ? lo_l1 : weak_l1, flags_.data());
     const uint8_t* fl = flags_.data();
     for (int wx = 0; wx < width; wx += 8) {  // flags are 0/1 bytes: visit set ones only
       uint64_t word;
@@ -204,24 +208,27 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
         // Slope along the axis = slope across the edge * cos(angle to the axis).
         if (slope_axis <= slope_ratio * norm_s * cos_axis) continue;
         const bool above = n2 >= th2;
-        if (sampled || above) {
+        if ((sampled && n2 >= lo2) || above) {
           ++candidates;
           const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
           hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] +=
               above ? 1 : kSubRows;
         }
-        if (!above) continue;
+        strong += above;
+        if (n2 < weak2) continue;
         // Crossing at distance t along the axis; its distance along the gradient is t*cos.
         const float dist = sgn * t * cos_axis;
         constexpr float kInvGrad = 1.f / kGradUnit;
         raw_.push_back(Candidate{x + dist * nx, y + dist * ny, nx, ny, gx * kInvGrad, gy * kInvGrad,
                                  norm_s * kInvGrad, c[0] * (1.f / edges_internal::kBlurScale),
-                                 y * width + x});
+                                 y * width + x, above});
       }
     }
   }
   stats_.candidates = candidates;
   stats_.prefiltered = flagged;
+  stats_.raw_points = strong;
+  stats_.weak_points = static_cast<int>(raw_.size()) - strong;
 }
 
 // Picks the threshold that would have given the target count on this frame (from the
@@ -229,7 +236,12 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
 // there in log space. If the target lies outside the histogram span, the step is bounded
 // by the span, so a big change converges geometrically.
 void EdgeDetector::updateController() {
-  const int target = stats_.target_points;
+  // The target is the number of kept points (after hysteresis and filtering); the histogram
+  // counts strong points, so it is asked for target x (strong / kept) of this frame.
+  double ratio = 1.0;
+  if (stats_.kept_points > 0 && stats_.raw_points > 0)
+    ratio = std::min(10.0, std::max(0.1, double(stats_.raw_points) / stats_.kept_points));
+  const int target = static_cast<int>(std::lround(stats_.target_points * ratio));
   const float lo2 = (hist_lo_ * kGradUnit) * (hist_lo_ * kGradUnit);
   double wanted = hist_lo_;
   if (target > 0) {
@@ -368,13 +380,15 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
   auto emit_chain = [&](int start, bool closed) {
     // Count first (cheap), then either keep or mark as filtered.
     int count = 0;
+    bool has_strong = false;
     int cur = start;
     do {
       chain_of_[cur] = 1;
       ++count;
+      has_strong |= raw_[cur].strong;
       cur = next_[cur];
     } while (cur >= 0 && cur != start);
-    if (count < min_len) return;
+    if (count < min_len || !has_strong) return;
     EdgeChain ch;
     ch.id = static_cast<int>(out.chains.size());
     ch.first = static_cast<int>(out.points.size());
@@ -436,6 +450,47 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
   stats_.chains = static_cast<int>(out.chains.size());
 }
 
+// Walks from point i across the edge, both ways along its gradient line, through every
+// pixel the line touches (grid traversal) up to max_width px. The first edge point of
+// another chain met on a side decides: a partner if its gradient is anti-parallel within
+// the link angle (the other side of a ridge), else that side fails.
+bool EdgeDetector::hasRidgePartner(const EdgeMap& m, int i, float cos_max, float max_width) const {
+  const EdgePoint& p = m.points[i];
+  const float nx = p.grad.x() / p.grad_norm, ny = p.grad.y() / p.grad_norm;
+  const float x0 = p.pos_px.x() + 0.5f, y0 = p.pos_px.y() + 0.5f;  // pixel-corner coordinates
+  for (int side = -1; side <= 1; side += 2) {
+    const float dx = side * nx, dy = side * ny;
+    int cx = static_cast<int>(std::floor(x0)), cy = static_cast<int>(std::floor(y0));
+    const int sx = dx > 0.f ? 1 : -1, sy = dy > 0.f ? 1 : -1;
+    const float inv_dx = std::abs(dx) > 1e-6f ? 1.f / std::abs(dx) : 1e9f;
+    const float inv_dy = std::abs(dy) > 1e-6f ? 1.f / std::abs(dy) : 1e9f;
+    // Distance along the ray to the next vertical / horizontal pixel border.
+    float tx = (dx > 0.f ? (cx + 1 - x0) : (x0 - cx)) * inv_dx;
+    float ty = (dy > 0.f ? (cy + 1 - y0) : (y0 - cy)) * inv_dy;
+    while (true) {
+      float t;
+      if (tx < ty) {
+        t = tx;
+        tx += inv_dx;
+        cx += sx;
+      } else {
+        t = ty;
+        ty += inv_dy;
+        cy += sy;
+      }
+      if (t > max_width || cx < 0 || cy < 0 || cx >= m.width || cy >= m.height) break;
+      const int j = m.index[static_cast<size_t>(cy) * m.width + cx];
+      if (j < 0 || m.points[j].chain == p.chain) continue;
+      const EdgePoint& q = m.points[j];
+      if (q.grad.dot(p.grad) <= -cos_max * p.grad_norm * q.grad_norm &&
+          std::abs((q.pos_px - p.pos_px).dot(Eigen::Vector2f(nx, ny))) <= max_width)
+        return true;
+      break;
+    }
+  }
+  return false;
+}
+
 // 2D wire-candidate label: a chain that is long, smooth and thin. Thin = most of its
 // points have an opposite-polarity partner (gradient within link_max_angle_deg of
 // anti-parallel) within wire_max_ridge_width_px along the gradient line — the other side
@@ -443,10 +498,8 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
 void EdgeDetector::labelWires(EdgeMap& out) {
   stats_.wire_candidate_chains = 0;
   stats_.wire_candidate_points = 0;
-  const int w = out.width, h = out.height;
   const float cos_max = static_cast<float>(std::cos(params_.link_max_angle_deg * M_PI / 180.0));
   const float max_width = static_cast<float>(params_.wire_max_ridge_width_px);
-  const int steps = std::max(1, static_cast<int>(std::ceil(2.f * max_width)));
   constexpr int kCurvWindow = 4;  // points; curvature from normal turning over this span
   for (EdgeChain& ch : out.chains) {
     if (ch.length_px < params_.wire_min_length_px || ch.num_points < 2) continue;
@@ -465,28 +518,12 @@ void EdgeDetector::labelWires(EdgeMap& out) {
       arc += seg;
     }
     if (arc <= 0.f || turn / arc > params_.wire_max_curvature) continue;
+    // Early exits: stop once the fraction is reached or can no longer be.
+    const int needed = static_cast<int>(std::ceil(params_.wire_min_pair_fraction * np));
     int paired = 0;
-    for (int k = 0; k < np; ++k) {
-      const EdgePoint& p = out.points[first + k];
-      const float nx = p.grad.x() / p.grad_norm, ny = p.grad.y() / p.grad_norm;
-      bool found = false;
-      for (int s = 1; s <= steps && !found; ++s) {
-        const float dist = 0.5f * s;
-        for (int side = -1; side <= 1 && !found; side += 2) {
-          const int qx = roundToInt(p.pos_px.x() + side * dist * nx);
-          const int qy = roundToInt(p.pos_px.y() + side * dist * ny);
-          if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
-          const int j = out.index[static_cast<size_t>(qy) * w + qx];
-          if (j < 0) continue;
-          const EdgePoint& q = out.points[j];
-          if (q.grad.dot(p.grad) > -cos_max * p.grad_norm * q.grad_norm) continue;
-          const float along = (q.pos_px - p.pos_px).dot(Eigen::Vector2f(nx, ny));
-          if (std::abs(along) <= max_width) found = true;
-        }
-      }
-      paired += found;
-    }
-    if (paired < params_.wire_min_pair_fraction * np) continue;
+    for (int k = 0; k < np && paired < needed && paired + (np - k) >= needed; ++k)
+      paired += hasRidgePartner(out, first + k, cos_max, max_width);
+    if (paired < needed) continue;
     ch.wire_candidate = true;
     ++stats_.wire_candidate_chains;
     stats_.wire_candidate_points += np;
@@ -519,8 +556,6 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
 
   sw.restart();
   findZeroCrossings(w, h);
-  stats_.raw_points = static_cast<int>(raw_.size());
-  updateController();
   stats_.detect_ms = sw.ms();
 
   sw.restart();
@@ -530,6 +565,7 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   link(w);
   buildChainsAndFilter(out);
   for (const Candidate& c : raw_) raw_index_[c.pix] = -1;
+  updateController();
   stats_.link_ms = sw.ms();
 
   sw.restart();

@@ -209,19 +209,19 @@ TEST(EdgeDetector, ControllerReachesTargetAfterBrightnessStep) {
   const cv::Mat base = toGray8(tex, 2.0, 11);
   for (int i = 0; i < 15; ++i) det.detect(base, m);
   const int target = det.stats().target_points;
-  ASSERT_NEAR(det.stats().raw_points, target, 0.1 * target);
+  ASSERT_NEAR(det.stats().kept_points, target, 0.1 * target);
   for (double gain : {1.5, 0.5, 1.0}) {
     const cv::Mat stepped = toGray8(tex * gain, 2.0, 12);
     int frames = 0;
     for (; frames < 10; ++frames) {
       det.detect(stepped, m);
-      if (std::abs(det.stats().raw_points - target) <= 0.1 * target) break;
+      if (std::abs(det.stats().kept_points - target) <= 0.1 * target) break;
     }
-    EXPECT_LT(frames, 10) << "brightness x" << gain << ": " << det.stats().raw_points
+    EXPECT_LT(frames, 10) << "brightness x" << gain << ": " << det.stats().kept_points
                           << " points vs target " << target;
     // And it stays there.
     for (int i = 0; i < 3; ++i) det.detect(stepped, m);
-    EXPECT_NEAR(det.stats().raw_points, target, 0.1 * target) << "brightness x" << gain;
+    EXPECT_NEAR(det.stats().kept_points, target, 0.1 * target) << "brightness x" << gain;
   }
 }
 
@@ -292,7 +292,7 @@ TEST(EdgeDetector, BlackAndSaturatedFramesGiveNoPoints) {
   // The controller recovers on a normal frame afterwards.
   const cv::Mat tex = toGray8(texture(752, 480, 40, 160), 2.0);
   for (int i = 0; i < 10; ++i) det.detect(tex, m);
-  EXPECT_NEAR(det.stats().raw_points, det.stats().target_points, 0.1 * det.stats().target_points);
+  EXPECT_NEAR(det.stats().kept_points, det.stats().target_points, 0.1 * det.stats().target_points);
 }
 
 TEST(EdgeDetector, AnyImageSize) {

@@ -20,29 +20,34 @@ namespace twv {
 struct EdgeParams {
   double sigma0 = 1.0;  // px, fine Gaussian (gradient is taken on this scale)
   double sigma1 = 1.6;  // px, coarse Gaussian of the DoG
-  int target_points =
-      6000;  // points the threshold controller aims for at 752x480 (scaled by image area)
+  // Points kept after filtering that the threshold controller aims for at 752x480 (scaled
+  // by image area).
+  int target_points = 6000;
   double initial_threshold = 8.0;  // grey/px, starting gradient-norm threshold
   double min_threshold = 1.0;      // grey/px, controller lower bound
   double max_threshold = 200.0;    // grey/px, controller upper bound
   double controller_gain = 0.5;    // 0..1, fraction of the log-error corrected per frame
-  double dog_slope_ratio =
-      0.05;  // min |DoG slope| relative to gradient norm (rejects flat zero crossings)
+  // Min DoG slope across the edge relative to the gradient norm (rejects flat crossings).
+  double dog_slope_ratio = 0.05;
+  // Weak points, down to this fraction of the threshold, are kept when their chain holds a
+  // point above the threshold (hysteresis, as in Canny); 1 = off.
+  double hysteresis_ratio = 0.5;
   double max_link_distance = 3.0;    // px, search range along the tangent when linking
   double link_max_angle_deg = 30.0;  // deg, max gradient-direction difference of linked points
   int min_chain_length = 10;         // points; shorter chains are removed
   // 2D wire-candidate label
-  double wire_min_length_px = 40.0;      // px, minimal chain arc length
-  double wire_max_curvature = 0.08;      // 1/px, max mean absolute curvature
-  double wire_max_ridge_width_px = 6.0;  // px, max distance to the opposite-polarity partner edge
-  double wire_min_pair_fraction = 0.6;   // fraction of chain points that need a partner
+  double wire_min_length_px = 40.0;       // px, minimal chain arc length
+  double wire_max_curvature = 0.05;       // 1/px, max mean absolute curvature
+  double wire_max_ridge_width_px = 10.0;  // px, max distance to the opposite-polarity partner edge
+  double wire_min_pair_fraction = 0.6;    // fraction of chain points that need a partner
 
   template <class V>
   void visit(V& v) {
     v("sigma0", sigma0, "px, fine Gaussian sigma; the gradient is taken on this scale");
     v("sigma1", sigma1, "px, coarse Gaussian sigma of the difference of Gaussians");
     v("target_points", target_points,
-      "edge points the threshold controller holds (at 752x480; scaled with image area)");
+      "edge points kept after filtering that the threshold controller holds (at 752x480; scaled "
+      "with image area)");
     v("initial_threshold", initial_threshold, "grey/px, starting gradient-norm threshold");
     v("min_threshold", min_threshold, "grey/px, lower bound of the automatic threshold");
     v("max_threshold", max_threshold, "grey/px, upper bound of the automatic threshold");
@@ -50,6 +55,9 @@ struct EdgeParams {
       "0..1, fraction of the log point-count error corrected per frame");
     v("dog_slope_ratio", dog_slope_ratio,
       "minimal DoG slope across the edge relative to the gradient norm");
+    v("hysteresis_ratio", hysteresis_ratio,
+      "0..1, points down to this x the threshold are kept if their chain holds a point above it "
+      "(1 = off)");
     v("max_link_distance", max_link_distance,
       "px, search range along the edge tangent when linking");
     v("link_max_angle_deg", link_max_angle_deg,
@@ -70,6 +78,7 @@ struct EdgeStats {
   int prefiltered = 0;    // pixels passing the vectorised prefilter (evaluated exactly)
   int candidates = 0;     // zero crossings passing the slope test above the histogram floor
   int raw_points = 0;     // above the threshold, before filtering (what the controller holds)
+  int weak_points = 0;    // in [hysteresis_ratio x threshold, threshold), before filtering
   int target_points = 0;  // controller target for this image size
   int kept_points = 0;    // after small-component filtering
   int chains = 0;
@@ -102,6 +111,7 @@ class EdgeDetector {
     float norm;    // grey/px
     float dog;     // DoG at the pixel centre
     int pix;       // linear pixel index
+    bool strong;   // above the threshold (not only the hysteresis one)
   };
 
   void smooth(const cv::Mat& gray);
@@ -110,6 +120,7 @@ class EdgeDetector {
   void link(int width);
   void buildChainsAndFilter(EdgeMap& out);
   void labelWires(EdgeMap& out);
+  bool hasRidgePartner(const EdgeMap& m, int i, float cos_max, float max_width) const;
 
   EdgeParams params_;
   EdgeStats stats_;
