@@ -16,6 +16,9 @@ constexpr int kObsSamples = 24;     // curve samples an observation leaves in it
 constexpr int kGateSamples = 9;     // curve samples used by the merge/association gates
 constexpr int kOutputSamples = 32;  // polyline of a reported wire
 constexpr size_t kMaxTracks = 64;
+constexpr size_t kMaxFitSamples = 120;   // depth samples per plane fit (strided beyond)
+constexpr size_t kMaxCurvePoints = 120;  // back-projected points per curve fit
+constexpr size_t kMaxIsolationScans = 48;  // scan lines across a fragment
 constexpr double kIsolationDecay = 0.9;  // per observation, of the behind/same counts
 
 // A group of candidate chains believed to be one wire, fitted in 3D.
@@ -138,8 +141,11 @@ struct WireStage::Impl {
   WireStageStats* stats = nullptr;
 
   // Scratch (reused).
-  std::vector<std::pair<int, int>> cand;  // (chain, point)
-  std::vector<double> wbuf;
+  std::vector<int> chain_slot;  // chain id -> fragment index this frame
+  std::vector<double> wbuf, depth;
+  std::vector<int> outliers;
+  std::vector<DepthSample> sub_samples;
+  std::vector<Eigen::Vector3d> curve_pts;
 
   void resetTracks() {
     tracks.clear();
@@ -170,25 +176,39 @@ struct WireStage::Impl {
   bool build(Fragment* f, bool count) {
     const WireParams& p = params;
     const bool vertical = in->gravity_known;
-    if (!fitPlaneInverseDepth(f->samples, vertical ? &up_cam : nullptr, p.outlier_sigma,
-                              p.depth_correlation_points, &f->plane) ||
+    // A few hundred samples pin a plane down; longer chains are strided (their depths are
+    // correlated along the chain anyway, so the inflation shrinks with the stride).
+    const size_t ns = f->samples.size();
+    const size_t stride = (ns + kMaxFitSamples - 1) / kMaxFitSamples;
+    const std::vector<DepthSample>* fit_samples = &f->samples;
+    if (stride > 1) {
+      sub_samples.clear();
+      for (size_t i = 0; i < ns; i += stride) sub_samples.push_back(f->samples[i]);
+      fit_samples = &sub_samples;
+    }
+    const double inflation = std::max(1.0, p.depth_correlation_points / stride);
+    if (!fitPlaneInverseDepth(*fit_samples, vertical ? &up_cam : nullptr, p.outlier_sigma,
+                              inflation, &f->plane) ||
         f->plane.inliers < p.min_inlier_fraction * f->plane.used ||
         f->plane.residual_scale > p.max_residual_scale) {
       if (count) ++stats->rejected_shape;
       return false;
     }
-    // Outliers are not part of the wire; every other chain point gets the fitted depth.
-    std::vector<int> outliers;
-    for (size_t i = 0; i < f->samples.size(); ++i)
-      if (!f->plane.inlier[i]) outliers.push_back(f->sample_points[i]);
+    // Outliers (all samples, same threshold as the fit) are not part of the wire; every
+    // other chain point gets the fitted depth.
+    const double thr = p.outlier_sigma * std::max(1.0, f->plane.residual_scale);
+    outliers.clear();
+    for (size_t i = 0; i < ns; ++i) {
+      const DepthSample& d = f->samples[i];
+      if (std::abs(d.rho - f->plane.rho(d.ray)) > thr * d.sigma) outliers.push_back(f->sample_points[i]);
+    }
     std::sort(outliers.begin(), outliers.end());
     const Eigen::Isometry3d& T = in->T_odom_cam;
     f->pts_odom.clear();
     f->pts_point.clear();
-    std::vector<double> depth;
-    depth.reserve(f->points.size());
+    depth.clear();
     for (int pid : f->points) {
-      if (std::binary_search(outliers.begin(), outliers.end(), pid)) continue;
+      if (!outliers.empty() && std::binary_search(outliers.begin(), outliers.end(), pid)) continue;
       const Eigen::Vector3d ray = rayOf(edges->points[pid]);
       const double rho = f->plane.rho(ray);
       if (!(rho > 0.0)) continue;
@@ -202,22 +222,28 @@ struct WireStage::Impl {
       if (count) ++stats->rejected_shape;
       return false;
     }
-    f->range_m = medianOf(depth);
     {
-      // Relative depth sigma at the point of median depth.
+      // Median depth and the relative depth sigma there.
+      std::vector<double> tmp = depth;
+      f->range_m = medianOf(tmp);
       size_t im = 0;
       for (size_t i = 0; i < depth.size(); ++i)
         if (std::abs(depth[i] - f->range_m) < std::abs(depth[im] - f->range_m)) im = i;
       const Eigen::Vector3d ray = rayOf(edges->points[f->pts_point[im]]);
       f->rel_sigma = f->plane.sigma(ray) / std::max(1e-9, f->plane.rho(ray));
     }
-    wbuf.assign(f->pts_odom.size(), 1.0);
-    if (principalSlope(f->pts_odom, wbuf, R_odom_model_now) > p.max_slope_deg * M_PI / 180.0) {
+    // Shape tests on a strided subset of the back-projected points.
+    const size_t np = f->pts_odom.size();
+    const size_t cstride = (np + kMaxCurvePoints - 1) / kMaxCurvePoints;
+    curve_pts.clear();
+    for (size_t i = 0; i < np; i += cstride) curve_pts.push_back(f->pts_odom[i]);
+    wbuf.assign(curve_pts.size(), 1.0);
+    if (principalSlope(curve_pts, wbuf, R_odom_model_now) > p.max_slope_deg * M_PI / 180.0) {
       if (count) ++stats->rejected_vertical;
       return false;
     }
     double rms_z = 0.0, rms_lat = 0.0;
-    if (!fitWireCurve(f->pts_odom, wbuf, R_odom_model_now, &f->curve, &rms_z, &rms_lat) ||
+    if (!fitWireCurve(curve_pts, wbuf, R_odom_model_now, &f->curve, &rms_z, &rms_lat) ||
         f->curve.length() < p.min_length_m) {
       if (count) ++stats->rejected_shape;
       return false;
@@ -241,11 +267,14 @@ struct WireStage::Impl {
 
   // Background edges across the chain: a wire has what lies around it in the image far
   // behind it; a facade/window/kerb line has its surface's texture at the same depth.
-  void isolation(Fragment* f, int chain) {
+  // Run once per merged wire (its ridge edges share one neighbourhood); the scan skips all
+  // candidate chains, the wire's own included.
+  void isolation(Fragment* f) {
     const WireParams& p = params;
     const EdgeMap& m = *edges;
     if (m.index.size() != static_cast<size_t>(m.width) * m.height || m.width <= 0) return;
-    const int step = std::max(1, p.isolation_sample_step);
+    const int step = std::max<int>(std::max(1, p.isolation_sample_step),
+                                   static_cast<int>(f->pts_point.size() / kMaxIsolationScans));
     for (size_t k = 0; k < f->pts_point.size(); k += step) {
       const EdgePoint& e = m.points[f->pts_point[k]];
       if (!(e.grad_norm > 0.f)) continue;
@@ -253,12 +282,13 @@ struct WireStage::Impl {
       const double rho_w = f->plane.rho(rayOf(e));
       for (int sgn = -1; sgn <= 1; sgn += 2) {
         for (int d = p.isolation_exclude_px + 1; d <= p.isolation_search_px; ++d) {
-          const int x = static_cast<int>(std::lround(e.pos_px.x() + sgn * d * nrm.x()));
-          const int y = static_cast<int>(std::lround(e.pos_px.y() + sgn * d * nrm.y()));
-          const int id = m.at(x, y);
+          const float xf = e.pos_px.x() + sgn * d * nrm.x() + 0.5f;
+          const float yf = e.pos_px.y() + sgn * d * nrm.y() + 0.5f;
+          if (xf < 0.f || yf < 0.f) break;  // left the image
+          const int id = m.at(static_cast<int>(xf), static_cast<int>(yf));
           if (id < 0 || id >= static_cast<int>(m.points.size())) continue;
           const EdgePoint& q = m.points[id];
-          if (q.chain == chain || q.label != kLabelEdge) continue;
+          if (q.label != kLabelEdge) continue;
           double rho_q, sig_q;
           if (!usableDepth(q, p.neighbour_max_rel_sigma, &rho_q, &sig_q)) continue;
           if (rho_q < (1.0 - p.isolation_behind_ratio) * rho_w)
@@ -301,41 +331,39 @@ struct WireStage::Impl {
   void buildFragments(std::vector<Fragment>* frags) {
     const WireParams& p = params;
     EdgeMap& m = *edges;
-    cand.clear();
+    // Group candidate points by chain in one pass (chains are few, points many).
+    std::vector<Fragment> chains;
+    chain_slot.clear();
     for (int i = 0; i < static_cast<int>(m.points.size()); ++i) {
       EdgePoint& e = m.points[i];
       if (e.label == kLabelWire) e.label = kLabelWireCandidate;  // recomputed every frame
       if (e.filtered || e.chain < 0) continue;
       bool c = e.label == kLabelWireCandidate;
       if (!c && e.chain < static_cast<int>(m.chains.size())) c = m.chains[e.chain].wire_candidate;
-      if (c) cand.emplace_back(e.chain, i);
-    }
-    std::sort(cand.begin(), cand.end());
-    for (size_t i = 0; i < cand.size();) {
-      size_t j = i;
-      while (j < cand.size() && cand[j].first == cand[i].first) ++j;
-      ++stats->candidate_chains;
-      Fragment f;
-      f.points.reserve(j - i);
-      for (size_t k = i; k < j; ++k) {
-        const int pid = cand[k].second;
-        f.points.push_back(pid);
-        double rho, sig;
-        if (usableDepth(m.points[pid], p.max_rel_inv_depth_sigma, &rho, &sig)) {
-          DepthSample s;
-          s.ray = rayOf(m.points[pid]);
-          s.rho = rho;
-          s.sigma = sig;
-          f.samples.push_back(s);
-          f.sample_points.push_back(pid);
-        }
+      if (!c) continue;
+      if (e.chain >= static_cast<int>(chain_slot.size())) chain_slot.resize(e.chain + 1, -1);
+      int& slot = chain_slot[e.chain];
+      if (slot < 0) {
+        slot = static_cast<int>(chains.size());
+        chains.emplace_back();
       }
-      const int chain = cand[i].first;
-      i = j;
+      Fragment& f = chains[slot];
+      f.points.push_back(i);
+      double rho, sig;
+      if (usableDepth(e, p.max_rel_inv_depth_sigma, &rho, &sig)) {
+        DepthSample s;
+        s.ray = rayOf(e);
+        s.rho = rho;
+        s.sigma = sig;
+        f.samples.push_back(s);
+        f.sample_points.push_back(i);
+      }
+    }
+    stats->candidate_chains = static_cast<int>(chains.size());
+    for (Fragment& f : chains) {
       if (static_cast<int>(f.samples.size()) < p.min_fit_points) continue;
       if (!build(&f, true)) continue;
       ++stats->fitted_chains;
-      isolation(&f, chain);
       frags->push_back(std::move(f));
     }
   }
@@ -371,8 +399,6 @@ struct WireStage::Impl {
           u.sample_points.insert(u.sample_points.end(), g[j].sample_points.begin(),
                                  g[j].sample_points.end());
           if (!build(&u, false)) continue;
-          u.behind = g[i].behind + g[j].behind;
-          u.same = g[i].same + g[j].same;
           g[i] = std::move(u);
           g.erase(g.begin() + j);
           changed = true;
@@ -606,6 +632,7 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
   std::vector<Fragment> frags;
   m.buildFragments(&frags);
   m.mergeFragments(&frags);
+  for (Fragment& f : frags) m.isolation(&f);
   out->stats.observations = static_cast<int>(frags.size());
   m.associate(frags, in.stamp_s);
   m.lifecycle(in.stamp_s);
