@@ -2,6 +2,7 @@
 //   synth_walk --scene NAME|FILE.yaml --seed N --out DIR [--frames K] [--width W --height H]
 //              [--bag] [--euroc] [--threads T] [--no-sheet] [--quiet]
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -177,13 +178,20 @@ int main(int argc, char** argv) {
   std::vector<WireAgg> agg(world->wires.size());
   RenderedFrame f;
   size_t imu_k = 0;
-  double render_s = 0;
+  double render_s = 0, render_cpu_s = 0;
+  auto cpuNow = []() {
+    timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+  };
   double path_len = 0, vmax = 0;
   Eigen::Vector3d prev_p = world->traj.state(0).p_world_cam;
   const auto t_all = std::chrono::steady_clock::now();
   for (int i = 0; i < frames; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = cpuNow();
     renderer.render(i, &f);
+    render_cpu_s += cpuNow() - c0;
     render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     try {
       while (imu_k < imu.size() && imu[imu_k].stamp_ns <= f.stamp_ns) {
@@ -252,8 +260,9 @@ int main(int argc, char** argv) {
      << " Hz, " << fmt("%.1f", end_t) << " s, path " << fmt("%.1f", path_len) << " m (max "
      << fmt("%.2f", vmax) << " m/s), camera " << fmt("%.2f", cfg.camera.height_m) << " m pitch "
      << fmt("%.1f", cfg.camera.pitch_deg) << " deg, exposure " << fmt("%.1f", cfg.camera.exposure_ms)
-     << " ms; render " << fmt("%.1f", frames / std::max(render_s, 1e-9)) << " frames/s ("
-     << threads << " thread" << (threads > 1 ? "s" : "") << "), total " << fmt("%.1f", total_s) << " s incl. output. Wires: "
+     << " ms; render " << fmt("%.1f", frames / std::max(render_s, 1e-9)) << " frames/s wall-clock, "
+     << fmt("%.1f", frames / std::max(render_cpu_s, 1e-9)) << " frames per CPU-second (" << threads
+     << " thread" << (threads > 1 ? "s" : "") << "), total " << fmt("%.1f", total_s) << " s incl. output. Wires: "
      << world->wires.size();
   for (size_t w = 0; w < world->wires.size(); ++w) {
     const WireGroundTruth& g = world->wires[w].gt;
@@ -261,7 +270,7 @@ int main(int argc, char** argv) {
        << " d=" << fmt("%.1f", g.diameter_m * 1000) << " mm " << (world->wires[w].albedo > 0.4f ? "light" : "dark")
        << " contact " << (g.contact_time_s ? fmt("%.2f s", *g.contact_time_s) : std::string("none"));
     if (agg[w].frames_visible > 0)
-      os << " width " << fmt("%.2f", agg[w].wmin) << "-" << fmt("%.1f", agg[w].wmax) << " px, first seen at "
+      os << " width " << fmt("%.2f", agg[w].wmin) << "-" << fmt("%.2f", agg[w].wmax) << " px, first seen at "
          << fmt("%.1f", agg[w].first_visible_dist) << " m";
     else
       os << " never visible";

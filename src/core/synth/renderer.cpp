@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "thin_wire_vo/core/synth/rng.h"
 
@@ -165,12 +166,15 @@ struct Renderer::Impl {
   std::vector<float> dwx, dwy, dwz, depth, radiance, blurred, vig, blur_depth, cov_total, cov_wire;
   std::vector<int> id;
   std::vector<int> touched;
+  cv::Mat shadow;  // CV_8U, 255 = ground point in full shadow (sun blocked)
+  std::vector<std::vector<Eigen::Vector2d>> shadow_polys;  // world ground polygons (static)
   std::vector<float> prim_cy, prim_sy;
   // Path lookup for ground texture coordinates.
   double tab_x0 = 0, tab_step = 0.05;
   std::vector<float> tab_f, tab_inv, tab_arc;
   float sun_x, sun_y, sun_z;
   std::vector<float> gauss;  // normal quantiles
+  std::vector<float> lattice;  // 256 x 256 random lattice values for cheap value noise
   std::vector<float> tone;   // gamma LUT
   std::vector<double> step_t, step_f;
   double drift_phase = 0;
@@ -227,6 +231,11 @@ struct Renderer::Impl {
     for (int i = 0; i < 4096; ++i) gauss[i] = static_cast<float>(normalQuantile((i + 0.5) / 4096));
     tone.resize(4097);
     for (int i = 0; i <= 4096; ++i) tone[i] = static_cast<float>(255.0 * std::pow(i / 4096.0, 1 / 2.2));
+    lattice.resize(65536);
+    for (int i = 0; i < 65536; ++i)
+      lattice[i] = hashUnit(hash2(i & 255, i >> 8, static_cast<uint32_t>(w.config.seed) * 2654435761u + 11u));
+    buildShadowPolygons();
+    shadow.create(H, W, CV_8UC1);
     Rng r(static_cast<uint64_t>(w.config.seed), 303);
     ground_seed = static_cast<uint32_t>(r.next());
     sky_seed = static_cast<uint32_t>(r.next());
@@ -238,6 +247,113 @@ struct Renderer::Impl {
     for (int k = 0; k < w.config.photo.steps; ++k) {
       step_t.push_back(r.uniform(0.1 * dur, 0.95 * dur));
       step_f.push_back(1.0 + w.config.photo.step_size * r.uniform(-1.0, 1.0));
+    }
+  }
+
+  // ---------------------------------------------------------------- noise
+  // Value noise from a 256 x 256 lattice table (4 loads instead of 4 hashes); the seed picks
+  // an offset into the table, octaves use further offsets.
+  inline float tnoise(float x, float y, uint32_t seed) const {
+    const float fx = std::floor(x), fy = std::floor(y);
+    const int ix = static_cast<int>(fx) + static_cast<int>(seed & 255u);
+    const int iy = static_cast<int>(fy) + static_cast<int>((seed >> 8) & 255u);
+    float tx = x - fx, ty = y - fy;
+    tx = tx * tx * (3.f - 2.f * tx);
+    ty = ty * ty * (3.f - 2.f * ty);
+    const int x0 = ix & 255, x1 = (ix + 1) & 255, y0 = (iy & 255) << 8, y1 = ((iy + 1) & 255) << 8;
+    const float a = lattice[y0 | x0], b = lattice[y0 | x1], c = lattice[y1 | x0], d = lattice[y1 | x1];
+    return a + (b - a) * tx + (c - a) * ty + (a - b - c + d) * tx * ty;
+  }
+  // Same contract as fbm() in rng.h (zero mean, footprint-faded octaves).
+  inline float tfbm(float x, float y, uint32_t seed, float wavelength_m, int octaves,
+                    float footprint_m, float persistence = 0.5f) const {
+    float sum = 0.f, amp = 0.5f, lambda = wavelength_m;
+    for (int o = 0; o < octaves; ++o) {
+      const float ratio = lambda / (2.f * footprint_m);
+      if (ratio < 1.f) break;
+      const float fade = ratio > 2.f ? 1.f : ratio - 1.f;
+      const float inv = 1.f / lambda;
+      sum += amp * fade * (tnoise(x * inv, y * inv, seed + 0x9e37u * static_cast<uint32_t>(o)) - 0.5f);
+      amp *= persistence;
+      lambda *= 0.5f;
+    }
+    return sum;
+  }
+
+  // ---------------------------------------------------------------- shadows
+  // Sun shadows of every primitive on the ground plane, as world polygons: the convex hull
+  // of the primitive's outline points pushed along the sun direction down to z = 0.
+  void buildShadowPolygons() {
+    shadow_polys.clear();
+    if (sun_z < 0.03f || world.config.photo.sun <= 0) return;
+    const Eigen::Vector2d off(-sun_x / sun_z, -sun_y / sun_z);  // ground offset per m of height
+    for (const Primitive& p : world.prims) {
+      std::vector<Eigen::Vector3d> pts;
+      const double c = std::cos(p.yaw), sn = std::sin(p.yaw);
+      auto local = [&](double lx, double ly, double lz) {
+        pts.push_back(p.center + Eigen::Vector3d(c * lx - sn * ly, sn * lx + c * ly, lz));
+      };
+      if (p.shape == Shape::kQuad || p.shape == Shape::kBox) {
+        for (int k = 0; k < 8; ++k)
+          local((k & 1 ? 1 : -1) * p.half.x(), (k & 2 ? 1 : -1) * p.half.y(), (k & 4 ? 1 : -1) * p.half.z());
+      } else {
+        const int n = 16;
+        for (int k = 0; k < n; ++k) {
+          const double a = 2 * M_PI * k / n;
+          if (p.shape == Shape::kCylinder) {
+            local(p.half.x() * std::cos(a), p.half.x() * std::sin(a), -p.half.z());
+            local(p.half.x() * std::cos(a), p.half.x() * std::sin(a), p.half.z());
+          } else {
+            for (int e = -2; e <= 2; ++e) {
+              const double b = e * M_PI / 6;
+              local(p.half.x() * std::cos(a) * std::cos(b), p.half.x() * std::sin(a) * std::cos(b),
+                    p.half.z() * std::sin(b));
+            }
+          }
+        }
+      }
+      std::vector<cv::Point2f> g;
+      for (const auto& q : pts) {
+        const double z = std::max(q.z(), 0.0);
+        g.emplace_back(static_cast<float>(q.x() + z * off.x()), static_cast<float>(q.y() + z * off.y()));
+      }
+      std::vector<cv::Point2f> hull;
+      cv::convexHull(g, hull);
+      std::vector<Eigen::Vector2d> poly;
+      for (const auto& h : hull) poly.emplace_back(h.x, h.y);
+      if (poly.size() >= 3) shadow_polys.push_back(std::move(poly));
+    }
+  }
+
+  // Rasterises the ground shadows for the current camera (anti-aliased, near-plane clipped).
+  void drawShadows(const Eigen::Matrix3d& R_cw, const Eigen::Vector3d& t_cw) {
+    shadow.setTo(0);
+    // Ground closer than 0.3 m in depth is never in view (camera >= 0.3 m high, pitch
+    // <= 60 deg); clipping there keeps the projected coordinates small.
+    const double zn = 0.3;
+    for (const auto& poly : shadow_polys) {
+      std::vector<Eigen::Vector3d> cam_pts;
+      for (const auto& g : poly) cam_pts.push_back(R_cw * Eigen::Vector3d(g.x(), g.y(), 0.0) + t_cw);
+      // Clip against z >= zn (Sutherland-Hodgman, one plane).
+      std::vector<Eigen::Vector3d> clipped;
+      for (size_t k = 0; k < cam_pts.size(); ++k) {
+        const Eigen::Vector3d& a = cam_pts[k];
+        const Eigen::Vector3d& b = cam_pts[(k + 1) % cam_pts.size()];
+        const bool ina = a.z() >= zn, inb = b.z() >= zn;
+        if (ina) clipped.push_back(a);
+        if (ina != inb) clipped.push_back(a + (zn - a.z()) / (b.z() - a.z()) * (b - a));
+      }
+      if (clipped.size() < 3) continue;
+      std::vector<cv::Point> px;
+      bool any_near = false;
+      for (const auto& q : clipped) {
+        const double u = cam.fx * q.x() / q.z() + cam.cx, v = cam.fy * q.y() / q.z() + cam.cy;
+        if (std::fabs(u) < 4 * W + 1e4 && std::fabs(v) < 4 * H + 1e4) any_near = true;
+        const double lim = 1e5;
+        px.emplace_back(static_cast<int>(std::lround(std::clamp(u, -lim, lim) * 16)),
+                        static_cast<int>(std::lround(std::clamp(v, -lim, lim) * 16)));
+      }
+      if (any_near) cv::fillConvexPoly(shadow, px, cv::Scalar(255), cv::LINE_AA, 4);
     }
   }
 
@@ -265,20 +381,22 @@ struct Renderer::Impl {
     const float inv = 1.f / std::sqrt(dx * dx + dy * dy + dz * dz);
     const float x = dx * inv, y = dy * inv, z = dz * inv;
     const float sky = static_cast<float>(world.config.photo.sky);
-    float L = sky * (1.15f - 0.35f * clamp01(z));
-    if (z > 0.01f) {
-      const float k = 1.f / (z + 0.08f);
-      const float cloud = fbm(x * k * 4.f, y * k * 4.f, sky_seed, 6.f, 4, 0.05f);
-      L += sky * 0.35f * std::max(0.f, cloud + 0.1f) * clamp01(z * 6.f);
+    // Brighter towards the horizon; large soft clouds (a big low-texture area) whose
+    // contrast fades towards the horizon.
+    float L = sky * (1.0f - 0.3f * clamp01(z));
+    if (z > 0.005f) {
+      const float k = 1.f / (z + 0.06f);
+      const float cloud = tfbm(x * k * 3.f, y * k * 3.f, sky_seed, 5.f, 4, 0.02f, 0.55f);
+      L *= 1.f + 0.55f * (cloud + 0.05f) * clamp01(z * 5.f);
     }
     const float cs = x * sun_x + y * sun_y + z * sun_z;
     if (cs > 0.9f) L += sky * 0.25f * std::pow((cs - 0.9f) * 10.f, 4.f);
     return L;
   }
 
-  float horizonRadiance() const { return static_cast<float>(world.config.photo.sky) * 1.1f; }
+  float horizonRadiance() const { return static_cast<float>(world.config.photo.sky) * 1.0f; }
 
-  float shadeGround(float X, float Y, float fp) const {
+  float shadeGround(float X, float Y, float fp, float shadow) const {
     float f, inv, arc;
     pathLookup(X, &f, &inv, &arc);
     const float lat = (Y - f) * inv;
@@ -294,12 +412,12 @@ struct Renderer::Impl {
         const float joint = std::max(gridLineCoverage(along, slab, 0.008f, fp),
                                      gridLineCoverage(lat - kerb, slab, 0.008f, fp));
         alb = alb * (1.f - 0.55f * joint);
-        alb += 0.05f * fbm(X, Y, gs + 1, 2.5f, 2, fp) + 0.06f * fbm(X, Y, gs + 2, 0.08f, 2, fp);
+        alb += 0.05f * tfbm(X, Y, gs + 1, 2.5f, 2, fp) + 0.06f * tfbm(X, Y, gs + 2, 0.08f, 2, fp);
         // Kerb stone strip.
         const float kc = intervalCoverage(lat, kerb, kerb + 0.15f, fp);
         alb = alb * (1 - kc) + kc * (0.45f - 0.25f * gridLineCoverage(along, 1.0f, 0.01f, fp));
       } else {  // asphalt with gutter and lane markings
-        alb = 0.13f + 0.05f * fbm(X, Y, gs + 3, 3.f, 2, fp) + 0.06f * fbm(X, Y, gs + 4, 0.05f, 2, fp);
+        alb = 0.13f + 0.05f * tfbm(X, Y, gs + 3, 3.f, 2, fp) + 0.06f * tfbm(X, Y, gs + 4, 0.05f, 2, fp);
         const float gutter = intervalCoverage(lat, kerb - 0.35f, kerb, fp);
         alb = alb * (1 - gutter) + gutter * 0.2f;
         const float lane = intervalCoverage(lat, kerb - 3.56f, kerb - 3.44f, fp);
@@ -308,10 +426,10 @@ struct Renderer::Impl {
       }
     } else if (env_kind == 1) {
       const float ph = static_cast<float>(world.path_half_width_m);
-      const float edge = fbm(along, 0.f, gs + 5, 1.5f, 2, 0.01f) * 0.3f;
+      const float edge = tfbm(along, 0.f, gs + 5, 1.5f, 2, 0.01f) * 0.3f;
       const float on_path = 1.f - smooth01((std::fabs(lat) - ph - edge + 0.08f) / 0.16f);
-      const float gravel = 0.38f + 0.12f * fbm(X, Y, gs + 6, 0.06f, 3, fp) + 0.04f * fbm(X, Y, gs + 7, 2.f, 2, fp);
-      const float grass = 0.16f + 0.08f * fbm(X, Y, gs + 8, 0.04f, 3, fp) + 0.06f * fbm(X, Y, gs + 9, 4.f, 3, fp);
+      const float gravel = on_path > 0.f ? 0.38f + 0.12f * tfbm(X, Y, gs + 6, 0.06f, 3, fp) + 0.04f * tfbm(X, Y, gs + 7, 2.f, 2, fp) : 0.f;
+      const float grass = on_path < 1.f ? 0.16f + 0.08f * tfbm(X, Y, gs + 8, 0.04f, 3, fp) + 0.06f * tfbm(X, Y, gs + 9, 4.f, 3, fp) : 0.f;
       alb = on_path * gravel + (1 - on_path) * grass;
     } else if (env_kind == 2) {
       const float row = std::floor(along / cobble_h);
@@ -321,11 +439,12 @@ struct Renderer::Impl {
       alb = 0.28f + 0.14f * var * (1.f - clamp01(fp / cobble_w));
       const float joint = std::max(gridLineCoverage(along, cobble_h, 0.015f, fp),
                                    gridLineCoverage(lat + shift, cobble_w, 0.015f, fp));
-      alb = alb * (1.f - 0.6f * joint) + 0.05f * fbm(X, Y, gs + 10, 2.f, 2, fp);
+      alb = alb * (1.f - 0.6f * joint) + 0.05f * tfbm(X, Y, gs + 10, 2.f, 2, fp);
     } else {  // open: large low-texture concrete
-      alb = 0.3f + 0.03f * fbm(X, Y, gs + 11, 6.f, 2, fp);
+      alb = 0.3f + 0.03f * tfbm(X, Y, gs + 11, 6.f, 2, fp);
     }
-    return std::max(alb, 0.02f) * light(0, 0, 1, 10.f);
+    const PhotoSpec& ph = world.config.photo;
+    return std::max(alb, 0.02f) * static_cast<float>(ph.ambient + ph.sun * sun_z * (1.f - shadow));
   }
 
   float shadePrim(int pi, float X, float Y, float Z, float dx, float dy, float fp) const {
@@ -400,9 +519,14 @@ struct Renderer::Impl {
           const float mortar = std::max(gridLineCoverage(v, bh, 0.01f, fp), gridLineCoverage(u + shift, bw, 0.01f, fp));
           alb = alb * (1 - mortar) + mortar * 0.5f;
         } else {
-          alb = alb * (1.f + 0.25f * fbm(u, v, ts, 4.f, 3, fp));
+          alb = alb * (1.f + 0.25f * tfbm(u, v, ts, 4.f, 3, fp));
         }
         alb = alb * (1.f - 0.35f * intervalCoverage(v, 0.f, 0.45f, fp));  // plinth
+        if (p.windows) {  // cornice band at each floor line
+          const float vf0 = v - p.floor_h * std::floor(v / p.floor_h + 0.5f);
+          const float cor = intervalCoverage(vf0, -0.06f, 0.1f, fp);
+          alb = alb * (1 - cor) + cor * std::min(0.75f, alb * 1.6f);
+        }
         if (p.windows && v > p.win_sill) {
           const float fl = std::floor(v / p.floor_h);
           const float vf = v - fl * p.floor_h;
@@ -423,28 +547,29 @@ struct Renderer::Impl {
       }
       case Material::kPole: {
         const float ang = std::atan2(ly, lx) * static_cast<float>(p.half.x());
-        alb = alb * (1.f + 0.3f * fbm(ang * 4.f, Z * 0.5f, ts, 1.f, 2, fp * 2.f));
+        alb = alb * (1.f + 0.3f * tfbm(ang * 4.f, Z * 0.5f, ts, 1.f, 2, fp * 2.f));
         break;
       }
       case Material::kTrunk: {
         const float ang = std::atan2(ly, lx) * static_cast<float>(p.half.x());
-        alb = alb * (1.f + 0.9f * fbm(ang * 3.f, Z * 0.6f, ts, 0.3f, 3, fp));
+        alb = alb * (1.f + 0.9f * tfbm(ang * 3.f, Z * 0.6f, ts, 0.3f, 3, fp));
         break;
       }
       case Material::kFoliage: {
-        const float lf = fbm(X + 0.5f * Z, Y - 0.3f * Z, ts, 0.5f, 4, fp, 0.6f) +
-                         0.7f * fbm(Z + 0.4f * X, Y + 0.2f * X, ts + 5, 0.18f, 2, fp);
-        alb = alb * clamp01(1.f + 1.6f * lf);
+        // Leaf clusters with dark gaps between them, at two scales.
+        const float lf = tfbm(X + 0.5f * Z, Y - 0.3f * Z, ts, 0.6f, 4, fp, 0.6f) +
+                         0.8f * tfbm(Z + 0.4f * X, Y + 0.2f * X, ts + 5, 0.15f, 2, fp);
+        alb = alb * (0.25f + 1.5f * smooth01(0.5f + 2.2f * lf));
         break;
       }
       case Material::kCarBody:
-        alb = alb * (1.f + 0.05f * fbm(lx, lz, ts, 1.f, 2, fp)) + (nz > 0.5f ? 0.1f : 0.f);
+        alb = alb * (1.f + 0.05f * tfbm(lx, lz, ts, 1.f, 2, fp)) + (nz > 0.5f ? 0.1f : 0.f);
         break;
       case Material::kGlass:
-        alb = 0.07f + 0.15f * clamp01(0.5f + 0.5f * nz) + 0.05f * fbm(lx, lz, ts, 0.7f, 2, fp);
+        alb = 0.07f + 0.15f * clamp01(0.5f + 0.5f * nz) + 0.05f * tfbm(lx, lz, ts, 0.7f, 2, fp);
         break;
       case Material::kConcrete:
-        alb = alb * (1.f + 0.2f * fbm(lx + ly, lz, ts, 0.3f, 3, fp));
+        alb = alb * (1.f + 0.2f * tfbm(lx + ly, lz, ts, 0.3f, 3, fp));
         break;
     }
     if (p.material == Material::kFoliage) {
@@ -513,6 +638,7 @@ struct Renderer::Impl {
       if (screenBound(world.prims[pi], R_cw, t_cw, &b.u0, &b.u1, &b.v0, &b.v1)) bounds.push_back(b);
     }
     const float fxf = static_cast<float>(cam.fx);
+    drawShadows(R_cw, t_cw);
     cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
         const float yc = rcy[v];
@@ -573,7 +699,7 @@ struct Renderer::Impl {
             const float fp0 = dist / fxf;  // m per px, perpendicular to the ray
             if (id[i] == kGround) {
               const float sg = std::max(-dz / len, 0.02f);
-              L = shadeGround(X, Y, fp0 / std::sqrt(sg));
+              L = shadeGround(X, Y, fp0 / std::sqrt(sg), shadow.at<uint8_t>(v, u) * (1.f / 255.f));
             } else {
               L = shadePrim(id[i] - 1, X, Y, Z, dx, dy, fp0);
             }
@@ -707,7 +833,7 @@ struct Renderer::Impl {
             blurred[i] = radiance[i];
             continue;
           }
-          const int n = std::min(16, static_cast<int>(std::ceil(m * 1.5f)) + 1);
+          const int n = std::min(16, static_cast<int>(std::ceil(m)) + 1);  // taps <= 1 px apart
           float acc = 0.f;
           for (int k = 0; k < n; ++k) {
             const float s = (k + 0.5f) / n - 0.5f;
@@ -757,7 +883,7 @@ struct Renderer::Impl {
             const float sigma = g * std::sqrt(rn2 + sn2 * y * (1.f / 255.f));
             y += sigma * gauss[xorshift32(s) >> 20];
           }
-          const int q = static_cast<int>(std::lround(y));
+          const int q = static_cast<int>(std::floor(y + 0.5f));
           out[u] = static_cast<uint8_t>(q < 0 ? 0 : (q > 255 ? 255 : q));
         }
       }
