@@ -53,7 +53,7 @@ const char* kUsage =
     "  ~publish_tf (true)     publish the camera-IMU extrinsic on /tf_static if known\n"
     "  ~latch (false)         at the end keep running with latched last image/camera_info\n"
     "                         instead of exiting\n"
-    "  ~wait_for_subscriber (2.0)  s to wait for a subscriber on image before playing\n"
+    "  ~wait_for_subscriber (2.0)  s to wait for subscribers on image and imu before playing\n"
     "  ~image_topic, ~camera_info_topic, ~imu_topic ('')  rosbag topics to read ('' = by type)\n"
     "Services: ~pause, ~resume (std_srvs/Trigger).\n"
     "--to-bag writes /cam0/image_raw, /cam0/camera_info, /imu0 (+ /tf_static), no master needed.\n";
@@ -263,7 +263,10 @@ int Player::run(const std::string& input_arg) {
   }
 
   const ros::WallTime wait_end = ros::WallTime::now() + ros::WallDuration(wait_sub);
-  while (ros::ok() && cam_pub_.getNumSubscribers() == 0 && ros::WallTime::now() < wait_end)
+  // Wait for the detector's image (and, if published, IMU) subscriptions so that the first
+  // messages are not lost; a detector without IMU just costs the timeout.
+  while (ros::ok() && ros::WallTime::now() < wait_end &&
+         (cam_pub_.getNumSubscribers() == 0 || (use_imu && imu_pub_.getNumSubscribers() == 0)))
     ros::WallDuration(0.02).sleep();
 
   const double t_begin = reader->startTime() + start;

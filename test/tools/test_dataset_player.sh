@@ -122,13 +122,13 @@ with open(out, "w") as f:
     f.write("clock_monotonic=%s\n" % ok_clock)
 EOF
 
-play_and_check() {  # $1 name, $2 pause 0/1, $3 expected width, rest: player args
-  local name=$1 pause=$2 width=$3
-  shift 3
+play_and_check() {  # $1 name, $2 input, $3 pause 0/1, $4 expected width, rest: player args
+  local name=$1 input=$2 pause=$3 width=$4
+  shift 4
   /usr/bin/python3 "$TMP/listen.py" "$TMP/res_$name" "$width" "$pause" > "$TMP/listen_$name.log" 2>&1 &
   local lpid=$!
   sleep 1.5
-  timeout 60 "$DP" "$TMP/data/euroc" _wait_for_subscriber:=10 "$@" > "$TMP/player_$name.log" 2>&1
+  timeout 60 "$DP" "$input" _wait_for_subscriber:=10 "$@" > "$TMP/player_$name.log" 2>&1
   local prc=$?
   wait $lpid
   [ $prc -eq 0 ] && ok "$name: player exited 0 at the end" || bad "$name: player exit $prc: $(tail -2 "$TMP/player_$name.log")"
@@ -152,8 +152,10 @@ if pause:
 EOF
   [ $? -eq 0 ] && ok "$name: stamps, counts, clock$([ "$pause" = 1 ] && echo ', pause/resume')" || bad "$name: $(head -3 "$TMP/res_$name" 2>/dev/null)"
 }
-play_and_check "play" 1 320
-play_and_check "play_scaled" 0 160 _scale:=0.5 _rate:=4
+play_and_check "play" "$TMP/data/euroc" 1 320
+play_and_check "play_scaled" "$TMP/data/euroc" 0 160 _scale:=0.5 _rate:=4
+# (_param:= values stay on the master after a run: reset scale explicitly)
+play_and_check "play_bag" "$TMP/e.bag" 0 320 _rate:=4 _scale:=1.0
 
 # Bad live input: missing path -> one FATAL line, non-zero, no hang.
 timeout 20 "$DP" "$TMP/nope" > "$TMP/bad.log" 2>&1
