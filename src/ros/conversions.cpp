@@ -116,8 +116,8 @@ bool ImageToMono8::convert(const sensor_msgs::Image& msg, cv::Mat* gray, std::st
   }
   if (msg.data.size() < static_cast<size_t>(msg.step) * msg.height) {
     std::ostringstream os;
-    os << "image data has " << msg.data.size() << " bytes, expected step*height = "
-       << static_cast<size_t>(msg.step) * msg.height;
+    os << "image data has " << msg.data.size()
+       << " bytes, expected step*height = " << static_cast<size_t>(msg.step) * msg.height;
     return fail(os.str());
   }
   const cv::Mat src(static_cast<int>(msg.height), static_cast<int>(msg.width), cv_type,
@@ -131,7 +131,8 @@ bool ImageToMono8::convert(const sensor_msgs::Image& msg, cv::Mat* gray, std::st
         v = src.clone();
         for (int y = 0; y < v.rows; ++y) {
           uint16_t* row = v.ptr<uint16_t>(y);
-          for (int x = 0; x < v.cols; ++x) row[x] = static_cast<uint16_t>((row[x] >> 8) | (row[x] << 8));
+          for (int x = 0; x < v.cols; ++x)
+            row[x] = static_cast<uint16_t>((row[x] >> 8) | (row[x] << 8));
         }
       }
       int shift = fixed_shift_;
@@ -219,8 +220,7 @@ ImuSample imuFromMsg(const sensor_msgs::Imu& msg, const Eigen::Matrix3d& R_cam_i
                      double time_offset_s) {
   ImuSample s;
   s.t = msg.header.stamp.toSec() + time_offset_s;
-  const Eigen::Vector3d w(msg.angular_velocity.x, msg.angular_velocity.y,
-                          msg.angular_velocity.z);
+  const Eigen::Vector3d w(msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z);
   const Eigen::Vector3d a(msg.linear_acceleration.x, msg.linear_acceleration.y,
                           msg.linear_acceleration.z);
   s.gyro = R_cam_imu * w;
@@ -337,8 +337,8 @@ void toOdometryMsg(const FrameResult& r, const Eigen::Isometry3d& T_cam_base,
   copyCov(Jt * r.twist_cov * Jt.transpose(), &msg->twist.covariance);
 }
 
-void edgesToCloud(const EdgeMap& edges, const CameraModel& cam,
-                  const std_msgs::Header& header_cam, sensor_msgs::PointCloud2* cloud) {
+void edgesToCloud(const EdgeMap& edges, const CameraModel& cam, const std_msgs::Header& header_cam,
+                  sensor_msgs::PointCloud2* cloud) {
   using PF = sensor_msgs::PointField;
   size_t n = 0;
   for (const EdgePoint& p : edges.points) n += p.filtered ? 0 : 1;

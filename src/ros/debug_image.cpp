@@ -17,8 +17,8 @@ cv::Vec3b hueToBgr(int hue) {
 }
 
 struct Palette {
-  cv::Vec3b depth[64];   // near (red) .. far (blue)
-  cv::Vec3b chain[37];   // chain colours, hashed by id
+  cv::Vec3b depth[64];  // near (red) .. far (blue)
+  cv::Vec3b chain[37];  // chain colours, hashed by id
   Palette() {
     for (int i = 0; i < 64; ++i) depth[i] = hueToBgr(i * 120 / 63);
     for (int i = 0; i < 37; ++i) chain[i] = hueToBgr((i * 97) % 180);
@@ -80,8 +80,7 @@ void drawDebugImage(const cv::Mat& gray, const EdgeMap& edges, const FrameResult
         poly.emplace_back(static_cast<int>(std::lround(px.x())),
                           static_cast<int>(std::lround(px.y())));
     }
-    if (poly.size() >= 2)
-      cv::polylines(img, poly, false, levelColorBgr(w.level), 2, cv::LINE_AA);
+    if (poly.size() >= 2) cv::polylines(img, poly, false, levelColorBgr(w.level), 2, cv::LINE_AA);
   }
 
   const double fs = std::max(0.4, img.cols / 1280.0);

@@ -2,11 +2,11 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <geometry_msgs/TransformStamped.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <tf2_eigen/tf2_eigen.h>
 
 #include <algorithm>
 #include <exception>
+#include <pluginlib/class_list_macros.hpp>
 #include <set>
 #include <sstream>
 
@@ -131,9 +131,8 @@ void VoNodelet::onInit() {
   diag_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
   diag_->setHardwareID("thin_wire_vo");
   diag_->add("pipeline", this, &VoNodelet::diagnose);
-  diag_timer_ = nh.createTimer(ros::Duration(0.5), [this](const ros::TimerEvent&) {
-    diag_->update();
-  });
+  diag_timer_ =
+      nh.createTimer(ros::Duration(0.5), [this](const ros::TimerEvent&) { diag_->update(); });
 
   // image_transport reads ~image_transport (raw, compressed, ...) from the private namespace.
   image_transport::TransportHints hints("raw", ros::TransportHints().tcpNoDelay(), pnh);
@@ -150,8 +149,8 @@ void VoNodelet::onInit() {
 
 void VoNodelet::badInput(const std::string& why) {
   ++skipped_bad_;
-  const bool new_error = why != last_error_ ||
-                         (ros::WallTime::now() - last_error_wall_).toSec() > opt_.error_hold_s;
+  const bool new_error =
+      why != last_error_ || (ros::WallTime::now() - last_error_wall_).toSec() > opt_.error_hold_s;
   // A new reason is logged at once; a repeated one is throttled (a bad stream is ~30 Hz).
   if (new_error)
     NODELET_ERROR("frame skipped: %s", why.c_str());
@@ -167,7 +166,8 @@ void VoNodelet::onImage(const sensor_msgs::ImageConstPtr& img,
   ++frames_received_;
   // Frames lost to the queue of 1 (CPU starvation) show as gaps in the publisher's seq.
   const uint32_t seq = img->header.seq;
-  if (have_seq_ && seq > last_seq_ + 1 && seq - last_seq_ < 100000) dropped_seq_gap_ += seq - last_seq_ - 1;
+  if (have_seq_ && seq > last_seq_ + 1 && seq - last_seq_ < 100000)
+    dropped_seq_gap_ += seq - last_seq_ - 1;
   have_seq_ = seq != 0 || have_seq_;
   last_seq_ = seq;
 
@@ -185,8 +185,8 @@ void VoNodelet::onImage(const sensor_msgs::ImageConstPtr& img,
   cv::Mat gray;
   if (!to_mono8_.convert(*img, &gray, &err)) return badInput(err);
   if (gray.cols != cam.width || gray.rows != cam.height)
-    return badInput("image size " + sizeStr(gray.cols, gray.rows) + " differs from camera_info size " +
-                    sizeStr(cam.width, cam.height));
+    return badInput("image size " + sizeStr(gray.cols, gray.rows) +
+                    " differs from camera_info size " + sizeStr(cam.width, cam.height));
   if (!have_cam_ || !twv::sameCamera(cam, cam_)) {
     if (have_cam_)
       NODELET_WARN("camera changed (%s -> %s, fx %.1f -> %.1f): re-initialising",
@@ -212,8 +212,7 @@ void VoNodelet::onImage(const sensor_msgs::ImageConstPtr& img,
       break;
     case twv::FrameStatus::kSkippedDuplicate:
       ++skipped_duplicate_;
-      NODELET_WARN_THROTTLE(2.0, "frame skipped: duplicated stamp %.6f",
-                            img->header.stamp.toSec());
+      NODELET_WARN_THROTTLE(2.0, "frame skipped: duplicated stamp %.6f", img->header.stamp.toSec());
       return;
     case twv::FrameStatus::kSkippedBadImage:
       return badInput("pipeline rejected the image (stamp or size)");
@@ -295,9 +294,10 @@ void VoNodelet::publishOutputs(const twv::FrameResult& r, const sensor_msgs::Ima
       std::string parent;
       if (tf_buffer_._getParent(child, ros::Time(0), parent) && parent != opt_.odom_frame) {
         if (tf_conflict_.empty())
-          NODELET_WARN("'%s' already has the tf parent '%s': not publishing %s -> %s (set "
-                       "~base_frame to the root of that tree)",
-                       child.c_str(), parent.c_str(), opt_.odom_frame.c_str(), child.c_str());
+          NODELET_WARN(
+              "'%s' already has the tf parent '%s': not publishing %s -> %s (set "
+              "~base_frame to the root of that tree)",
+              child.c_str(), parent.c_str(), opt_.odom_frame.c_str(), child.c_str());
         tf_conflict_ = child + " has parent " + parent;
       } else {
         tf_conflict_.clear();
@@ -427,7 +427,8 @@ void VoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("frames skipped (duplicate stamp)", skipped_duplicate_);
   stat.add("last error", last_error_.empty() ? std::string("none") : last_error_);
   stat.add("resets", resets_);
-  stat.add("last reset reason", last_reset_reason_.empty() ? std::string("none") : last_reset_reason_);
+  stat.add("last reset reason",
+           last_reset_reason_.empty() ? std::string("none") : last_reset_reason_);
   stat.add("last frame ms", last_total_ms_);
   stat.add("imu samples received", imu_received_);
   stat.add("imu -> camera rotation", imu_rot_source_);

@@ -1,4 +1,6 @@
 // Unit tests of the ROS layer's conversions (no ROS master needed).
+#include "thin_wire_vo/ros/conversions.h"
+
 #include <gtest/gtest.h>
 #include <sensor_msgs/image_encodings.h>
 
@@ -7,7 +9,6 @@
 #include <limits>
 
 #include "thin_wire_vo/core/common/lie.h"
-#include "thin_wire_vo/ros/conversions.h"
 #include "thin_wire_vo/ros/debug_image.h"
 
 namespace twv {
@@ -179,7 +180,8 @@ TEST(Imu, RotatedIntoCameraAndShiftedInTime) {
   m.header.stamp = ros::Time(10, 0);
   m.angular_velocity.x = 1.0;
   m.linear_acceleration.z = 9.81;
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const ImuSample s = imuFromMsg(m, R, 0.25);
   EXPECT_DOUBLE_EQ(s.t, 10.25);
   EXPECT_TRUE(s.gyro.isApprox(R * Eigen::Vector3d(1, 0, 0)));
@@ -214,7 +216,8 @@ TEST(Odometry, BasePoseAndTwistThroughTheMount) {
   T1.linear() = r.T_odom_cam.linear() * expSO3(r.w_cam_radps * dt);
   T1.translation() += r.v_odom_mps * dt;
   const Eigen::Isometry3d B0 = r.T_odom_cam * T_cam_base, B1 = T1 * T_cam_base;
-  const Eigen::Vector3d v_base = B0.linear().transpose() * (B1.translation() - B0.translation()) / dt;
+  const Eigen::Vector3d v_base =
+      B0.linear().transpose() * (B1.translation() - B0.translation()) / dt;
   const Eigen::Vector3d w_base = logSO3(B0.linear().transpose() * B1.linear()) / dt;
   const auto& tw = od.twist.twist;
   EXPECT_NEAR(tw.linear.x, v_base.x(), 1e-5);

@@ -52,8 +52,7 @@ class ImageToMono8 {
 // Intrinsics of a sensor_msgs/CameraInfo (K, D with plumb_bob/radtan or no distortion).
 // Rejects zero or non-finite focal lengths, zero size, non-finite distortion and distortion
 // models the core cannot undo (e.g. equidistant, rational_polynomial with k4..k6 != 0).
-bool cameraModelFromInfo(const sensor_msgs::CameraInfo& info, CameraModel* cam,
-                         std::string* error);
+bool cameraModelFromInfo(const sensor_msgs::CameraInfo& info, CameraModel* cam, std::string* error);
 // Exact comparison (intrinsics and size), to detect a camera change mid-stream.
 bool sameCamera(const CameraModel& a, const CameraModel& b);
 
@@ -88,8 +87,8 @@ void toOdometryMsg(const FrameResult& r, const Eigen::Isometry3d& T_cam_base,
 //   matches                         : UINT32 (consecutive matched frames)   offset 20
 //   label                           : UINT8 (0 edge, 1 wire candidate, 2 wire) offset 24
 // Points without a valid depth are placed at unit depth on their ray, inv_depth = NaN.
-void edgesToCloud(const EdgeMap& edges, const CameraModel& cam,
-                  const std_msgs::Header& header_cam, sensor_msgs::PointCloud2* cloud);
+void edgesToCloud(const EdgeMap& edges, const CameraModel& cam, const std_msgs::Header& header_cam,
+                  sensor_msgs::PointCloud2* cloud);
 
 // ~wires, in odom: x y z FLOAT32, id UINT32 (wire track id), level UINT8 (0/1/2),
 // point_step 20.

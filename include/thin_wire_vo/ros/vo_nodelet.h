@@ -33,18 +33,18 @@ namespace thin_wire_vo {
 
 // ROS-only parameters (private namespace), besides every PipelineParams "group/name".
 struct RosOptions {
-  std::string base_frame;          // empty = the image's frame_id (camera optical frame)
+  std::string base_frame;  // empty = the image's frame_id (camera optical frame)
   std::string odom_frame = "odom";
   bool publish_tf = true;
   int path_max_length = 2000;      // poses kept in ~path
   double imu_time_offset_s = 0.0;  // s, t_cam = t_imu + offset
   double imu_tf_timeout_s = 1.0;   // s (wall), wait this long for tf imu->camera, then R_cam_imu
   Eigen::Matrix3d R_cam_imu = Eigen::Matrix3d::Identity();  // param R_cam_imu: 9 values, row-major
-  int image_queue_size = 1;        // 1: frames are dropped (and counted) under CPU starvation
-  int imu_queue_size = 400;        // 2 s at 200 Hz: IMU samples must not be lost
-  int mono16_shift = -1;           // bits; -1 = automatic (see ImageToMono8)
-  double error_hold_s = 5.0;       // s (wall), diagnostics stay ERROR this long after bad input
-  double imu_stale_s = 1.0;        // s (wall), no IMU for this long -> diagnostics WARN
+  int image_queue_size = 1;   // 1: frames are dropped (and counted) under CPU starvation
+  int imu_queue_size = 400;   // 2 s at 200 Hz: IMU samples must not be lost
+  int mono16_shift = -1;      // bits; -1 = automatic (see ImageToMono8)
+  double error_hold_s = 5.0;  // s (wall), diagnostics stay ERROR this long after bad input
+  double imu_stale_s = 1.0;   // s (wall), no IMU for this long -> diagnostics WARN
 };
 
 class VoNodelet : public nodelet::Nodelet {
