@@ -94,24 +94,30 @@ struct ImuParams {
 struct GroundParams {
   double min_depression_deg = 8.0;    // deg below the horizon a point must be seen at
   double max_range_ratio = 8.0;       // horizontal distance / height beyond which points are ignored
+  double cell_rel = 0.05;             // voxel size / typical drop: points are thinned to one per voxel
   double bin_rel = 0.02;              // relative width of a height histogram bin
   double inlier_rel = 0.05;           // relative height tolerance of a ground inlier
   double max_tilt_deg = 8.0;          // deg, max angle between the fitted normal and up
-  int min_inliers = 30;               // points on the plane for a valid estimate
-  double min_inlier_fraction = 0.15;  // of the candidates below the horizon
+  int ransac_iterations = 128;        // tilted-plane hypotheses per frame
+  int min_inliers = 30;               // voxels on the plane for a valid estimate
+  double min_inlier_fraction = 0.15;  // of the candidate voxels below the horizon
+  double max_below_fraction = 0.2;    // voxels clearly below the plane / inliers (ground is lowest)
   double smoothing_s = 0.5;           // s, time constant of the ground-height filter
-  double max_jump_rel = 0.15;         // relative change accepted at once (larger: re-acquire)
+  double max_jump_rel = 0.05;         // relative change accepted at once (larger: re-acquire)
   int reacquire_frames = 5;           // consistent frames needed to accept a jump
 
   template <class V>
   void visit(V& v) {
     v("min_depression_deg", min_depression_deg, "deg, a ground candidate is seen at least this far below the horizon");
     v("max_range_ratio", max_range_ratio, "ratio, points farther (horizontally) than this times the camera height are ignored");
+    v("cell_rel", cell_rel, "voxel size relative to the median drop below the camera; candidates are thinned to one per voxel (support = area, not point density)");
     v("bin_rel", bin_rel, "relative width of a bin of the log-height histogram");
     v("inlier_rel", inlier_rel, "relative height tolerance of a ground-plane inlier");
     v("max_tilt_deg", max_tilt_deg, "deg, max angle between the fitted ground normal and up");
-    v("min_inliers", min_inliers, "points, minimal ground inliers for a valid estimate");
-    v("min_inlier_fraction", min_inlier_fraction, "fraction of the candidates below the horizon that must be inliers");
+    v("ransac_iterations", ransac_iterations, "tilted-plane hypotheses drawn per frame");
+    v("min_inliers", min_inliers, "voxels, minimal ground inliers for a valid estimate");
+    v("min_inlier_fraction", min_inlier_fraction, "fraction of the candidate voxels below the horizon that must be inliers");
+    v("max_below_fraction", max_below_fraction, "max voxels clearly below the plane per inlier (the ground is the lowest surface)");
     v("smoothing_s", smoothing_s, "s, time constant of the ground-height low-pass filter");
     v("max_jump_rel", max_jump_rel, "relative ground-height change accepted at once; larger ones need confirmation");
     v("reacquire_frames", reacquire_frames, "frames, consistent estimates needed to accept a ground-height jump");
