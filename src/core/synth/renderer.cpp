@@ -181,6 +181,7 @@ struct Renderer::Impl {
   uint32_t ground_seed = 0, sky_seed = 0;
   float slab = 0.5f, cobble_w = 0.2f, cobble_h = 0.13f;
   int env_kind = 3;  // 0 street, 1 park, 2 alley, 3 open
+  float lit_windows = 0.f;
   // Per-frame camera.
   float cx_w, cy_w, cz_w;
 
@@ -188,6 +189,7 @@ struct Renderer::Impl {
     cam = sceneCamera(w.config);
     const std::string& env = w.config.world.environment;
     env_kind = env == "street" ? 0 : env == "park" ? 1 : env == "alley" ? 2 : 3;
+    lit_windows = static_cast<float>(w.config.photo.lit_windows);
     W = cam.width;
     H = cam.height;
     N = W * H;
@@ -455,6 +457,7 @@ struct Renderer::Impl {
     const float lz = Z - static_cast<float>(p.center.z());
     float nx = 0, ny = 0, nz = 0;  // world normal
     float alb = p.albedo;
+    float emit = 0.f;  // light emitted (lit windows), not scaled by the illumination
     const uint32_t ts = p.tex_seed;
     switch (p.shape) {
       case Shape::kQuad:
@@ -541,6 +544,8 @@ struct Renderer::Impl {
             const float glass = 0.06f + 0.25f * lit * lit + 0.08f * clamp01((vf - p.win_sill) / p.win_h);
             const float frame = 0.55f;
             alb = alb * (1 - outer) + (outer - inner) * frame + inner * glass;
+            const float on = hashUnit(hash2(wi, static_cast<int>(fl), ts + 29));
+            if (on < lit_windows) emit = inner * (0.8f + 0.6f * lit);
           }
         }
         break;
@@ -576,7 +581,7 @@ struct Renderer::Impl {
       const float self = 0.55f + 0.45f * clamp01(0.5f + 0.5f * nz);
       return std::max(alb, 0.01f) * light(nx, ny, nz, Z) * self;
     }
-    return std::max(alb, 0.01f) * light(nx, ny, nz, Z);
+    return std::max(alb, 0.01f) * light(nx, ny, nz, Z) + emit;
   }
 
   // ---------------------------------------------------------------- passes
@@ -869,6 +874,8 @@ struct Renderer::Impl {
     const bool noise = opt.noise;
     const uint32_t seed = static_cast<uint32_t>(world.config.seed);
     img->create(H, W, CV_8UC1);
+    float sigma_lut[257];  // noise sigma by grey level (shot + read, times the gain)
+    for (int l = 0; l <= 256; ++l) sigma_lut[l] = g * std::sqrt(rn2 + sn2 * l * (1.f / 255.f));
     cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
       for (int v = rows.start; v < rows.end; ++v) {
         uint32_t s = hash2(f.index, v, seed ^ 0x5bd1e995u) | 1u;
@@ -879,10 +886,7 @@ struct Renderer::Impl {
           x = clamp01(x) * 4096.f;
           const int xi = std::min(static_cast<int>(x), 4095);
           float y = tone[xi] + (x - xi) * (tone[xi + 1] - tone[xi]);
-          if (noise) {
-            const float sigma = g * std::sqrt(rn2 + sn2 * y * (1.f / 255.f));
-            y += sigma * gauss[xorshift32(s) >> 20];
-          }
+          if (noise) y += sigma_lut[static_cast<int>(y)] * gauss[xorshift32(s) >> 20];
           const int q = static_cast<int>(std::floor(y + 0.5f));
           out[u] = static_cast<uint8_t>(q < 0 ? 0 : (q > 255 ? 255 : q));
         }

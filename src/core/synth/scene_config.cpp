@@ -42,6 +42,7 @@ void randomiseCommon(SceneConfig* c, Rng& r) {
   p.vignetting = r.uniform(0.2, 0.4);
   p.sun_elevation_deg = r.uniform(25.0, 60.0);
   p.sun_azimuth_deg = r.uniform(0.0, 360.0);
+  p.sky = r.uniform(0.7, 0.95);
   c->world.low_texture = r.uniform(0.25, 0.55);
 }
 
@@ -146,14 +147,14 @@ SceneConfig builtinScene(const std::string& name, int seed) {
   };
   if (name == "street_head_wire") {
     street();
-    c.walk.duration_s = r.uniform(24.0, 32.0);
+    c.walk.duration_s = r.uniform(22.0, 28.0);
     WireSpec s = crossingWire(r, "head", hazardAlong(r, c, 14.0, 2.5, 0.0, 1.0));
     s.left_anchor = r.chance(0.5) ? "facade" : "pole";
     c.wires.push_back(s);
     overheadCrossing(r.uniform(5.0, walkedBy(c, c.walk.duration_s) + 20.0));
   } else if (name == "park_torso_wire") {
     park();
-    c.walk.duration_s = r.uniform(24.0, 32.0);
+    c.walk.duration_s = r.uniform(22.0, 28.0);
     WireSpec s = crossingWire(r, "torso", hazardAlong(r, c, 14.0, 2.5, 0.0, 1.0));
     s.left_anchor = r.chance(0.5) ? "tree" : "pole";
     s.right_anchor = r.chance(0.5) ? "tree" : "pole";
@@ -171,7 +172,7 @@ SceneConfig builtinScene(const std::string& name, int seed) {
     c.world.parked_spacing_m = 0;
     c.world.pole_spacing_m = 0;
     c.world.overhead_lines = 0;
-    c.walk.duration_s = r.uniform(28.0, 36.0);
+    c.walk.duration_s = r.uniform(26.0, 32.0);
     c.walk.curve_amp_m = r.uniform(0.2, 0.6);
     const bool head_first = r.chance(0.5);
     const double a1 = hazardAlong(r, c, 12.0, 2.5, 0.0, 0.35);
@@ -189,7 +190,7 @@ SceneConfig builtinScene(const std::string& name, int seed) {
     }
   } else if (name == "side_wires_only") {
     street();
-    c.walk.duration_s = r.uniform(22.0, 30.0);
+    c.walk.duration_s = r.uniform(20.0, 26.0);
     const double D = walkedBy(c, c.walk.duration_s);
     for (int k = 0, n = r.uniformInt(2, 3); k < n; ++k) {
       const bool left = (k % 2 == 0);
@@ -200,10 +201,10 @@ SceneConfig builtinScene(const std::string& name, int seed) {
   } else if (name == "no_wires") {
     if (r.chance(0.5)) street(); else park();
     c.world.overhead_lines = 0;
-    c.walk.duration_s = r.uniform(22.0, 30.0);
+    c.walk.duration_s = r.uniform(20.0, 26.0);
   } else if (name == "dim_evening") {
     street();
-    c.walk.duration_s = r.uniform(24.0, 32.0);
+    c.walk.duration_s = r.uniform(22.0, 28.0);
     c.camera.exposure_ms = r.uniform(18.0, 30.0);
     c.photo.brightness = r.uniform(0.35, 0.5);
     c.photo.gain = r.uniform(3.0, 5.0);
@@ -211,12 +212,13 @@ SceneConfig builtinScene(const std::string& name, int seed) {
     c.photo.sun = r.uniform(0.05, 0.15);
     c.photo.ambient = r.uniform(0.3, 0.4);
     c.photo.sun_elevation_deg = r.uniform(3.0, 10.0);
+    c.photo.lit_windows = r.uniform(0.15, 0.35);
     WireSpec s = crossingWire(r, "head", hazardAlong(r, c, 14.0, 2.5, 0.0, 1.0));
     s.left_anchor = r.chance(0.5) ? "facade" : "pole";
     c.wires.push_back(s);
   } else if (name == "fast_walk") {
     if (r.chance(0.5)) street(); else park();
-    c.walk.duration_s = r.uniform(20.0, 26.0);
+    c.walk.duration_s = r.uniform(20.0, 24.0);
     c.walk.speed_mps = r.uniform(1.6, 1.8);
     c.walk.step_hz = r.uniform(2.1, 2.4);
     c.walk.bob_m = r.uniform(0.018, 0.025);
@@ -330,6 +332,7 @@ std::string validateConfig(const SceneConfig& c) {
   r.in("photo/sun", p.sun, 0, 5);
   r.in("photo/ambient", p.ambient, 0, 5);
   r.in("photo/sky", p.sky, 0, 5);
+  r.in("photo/lit_windows", p.lit_windows, 0, 1);
   const ImuSpec& m = c.imu;
   r.in("imu/rate_hz", m.rate_hz, 10, 2000);
   r.in("imu/gyro_noise_density", m.gyro_noise_density, 0, 10);

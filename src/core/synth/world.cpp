@@ -141,7 +141,7 @@ struct Builder {
       if (near_path || lateral_abs - fr < w.config.world.corridor_half_width_m + 1.0)
         cz = std::max(cz, 2.45 + frz);
       addEllipsoid({c.x(), c.y(), cz}, fr, frz, Material::kFoliage,
-                   static_cast<float>(rng.uniform(0.12, 0.28)));
+                   static_cast<float>(rng.uniform(0.18, 0.35)));
     }
   }
 

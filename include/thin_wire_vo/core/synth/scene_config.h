@@ -91,6 +91,7 @@ struct PhotoSpec {
   double sun = 0.6;              // direct light
   double ambient = 0.45;         // sky light on a horizontal surface
   double sky = 0.9;              // sky radiance near the zenith (1 = white at brightness 1)
+  double lit_windows = 0.0;      // fraction of windows lit from inside (evening)
 
   template <class V>
   void visit(V& v) {
@@ -108,6 +109,7 @@ struct PhotoSpec {
     v("sun", sun, "direct sun light intensity");
     v("ambient", ambient, "sky light on a horizontal surface");
     v("sky", sky, "sky radiance near the zenith");
+    v("lit_windows", lit_windows, "fraction of windows lit from inside (evening scenes)");
   }
 };
 
