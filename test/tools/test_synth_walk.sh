@@ -81,6 +81,12 @@ ok "different seed -> different output"
 "$BIN" --scene "$T/a/scene.yaml" --out "$T/d" --quiet 2> /dev/null || fail "render from scene.yaml"
 diff -r -x scene.yaml "$T/a" "$T/d" > /dev/null && ok "scene.yaml round trip" || fail "scene.yaml did not reproduce: $(diff -rq -x scene.yaml "$T/a" "$T/d" | head -3)"
 
+# The example scene file renders, with its two wires.
+SRC=$(cd "$(dirname "$0")/../.." && pwd)
+"$BIN" --scene "$SRC/config/scenes/custom_example.yaml" --seed 7 --out "$T/x" $SMALL 2> /dev/null || fail "example scene file"
+[ "$(grep -c 'level: head' "$T/x/wires.yaml")" = 1 ] && [ "$(grep -c 'level: side' "$T/x/wires.yaml")" = 1 ] \
+  && ok "example scene file" || fail "example scene file wires"
+
 # --- bad input: one line on stderr, non-zero exit -------------------------------------
 expect_error() {
   local what=$1; shift

@@ -266,7 +266,9 @@ struct Renderer::Impl {
     const float a = lattice[y0 | x0], b = lattice[y0 | x1], c = lattice[y1 | x0], d = lattice[y1 | x1];
     return a + (b - a) * tx + (c - a) * ty + (a - b - c + d) * tx * ty;
   }
-  // Same contract as fbm() in rng.h (zero mean, footprint-faded octaves).
+  // Multi-scale value noise, zero mean, roughly in [-0.5, 0.5]. Octaves whose wavelength is
+  // shorter than ~2 pixel footprints are faded out (a cheap mip-map: no aliasing shimmer
+  // that would create spurious edges far away).
   inline float tfbm(float x, float y, uint32_t seed, float wavelength_m, int octaves,
                     float footprint_m, float persistence = 0.5f) const {
     float sum = 0.f, amp = 0.5f, lambda = wavelength_m;

@@ -1,6 +1,7 @@
 // Deterministic random numbers for the synthetic walks. std:: distributions are not
 // specified bit-exactly across standard libraries, so everything here is hand-written:
-// xoshiro256** seeded with splitmix64, Box-Muller normals, integer hashes for textures.
+// xoshiro256** seeded with splitmix64, Box-Muller normals, integer hashes for textures,
+// and the anti-aliased line coverage used by the procedural textures.
 #pragma once
 
 #include <cmath>
@@ -63,36 +64,6 @@ inline uint32_t hash2(int32_t x, int32_t y, uint32_t seed) {
   return h;
 }
 inline float hashUnit(uint32_t h) { return static_cast<float>(h >> 8) * (1.0f / 16777216.0f); }
-
-// Smoothly interpolated value noise in [0, 1], period 1 lattice.
-inline float valueNoise(float x, float y, uint32_t seed) {
-  const float fx = std::floor(x), fy = std::floor(y);
-  const int32_t ix = static_cast<int32_t>(fx), iy = static_cast<int32_t>(fy);
-  float tx = x - fx, ty = y - fy;
-  tx = tx * tx * (3.f - 2.f * tx);
-  ty = ty * ty * (3.f - 2.f * ty);
-  const float a = hashUnit(hash2(ix, iy, seed)), b = hashUnit(hash2(ix + 1, iy, seed));
-  const float c = hashUnit(hash2(ix, iy + 1, seed)), d = hashUnit(hash2(ix + 1, iy + 1, seed));
-  return a + (b - a) * tx + (c - a) * ty + (a - b - c + d) * tx * ty;
-}
-
-// Multi-scale value noise, zero mean, roughly in [-0.5, 0.5]. Octaves whose wavelength is
-// shorter than ~2 pixel footprints are faded out (a cheap mip-map: no aliasing shimmer
-// that would create spurious edges far away). wavelength_m and footprint_m in metres.
-inline float fbm(float x, float y, uint32_t seed, float wavelength_m, int octaves,
-                 float footprint_m, float persistence = 0.5f) {
-  float sum = 0.f, amp = 0.5f, lambda = wavelength_m;
-  for (int o = 0; o < octaves; ++o) {
-    const float ratio = lambda / (2.f * footprint_m);
-    if (ratio < 1.f) break;
-    const float fade = ratio > 2.f ? 1.f : ratio - 1.f;
-    const float inv = 1.f / lambda;
-    sum += amp * fade * (valueNoise(x * inv, y * inv, seed + 977u * o) - 0.5f);
-    amp *= persistence;
-    lambda *= 0.5f;
-  }
-  return sum;
-}
 
 // Fraction of a footprint-wide box filter centred at `d` (distance to a line, m) that
 // falls inside a line of width `w` (m): anti-aliased joints, mortar, frames.
