@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""rostest on real data: the 95 EuRoC frames of ../shared/data/euroc_micro, replayed by
+"""rostest on real data: the EuRoC frames of ../shared/data/euroc_micro (the first 2.5 s), replayed by
 dataset_player at half speed with /clock, reach the nodelet with their original stamps;
 every processed frame gets ~alerts and ~status with that stamp; the IMU -> camera rotation
 comes from the player's /tf_static extrinsic; diagnostics end OK."""
@@ -15,7 +15,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from thin_wire_vo.msg import TrackingStatus, WireAlertArray
 
-DATA = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].startswith("__") else ""
+ARGS = [a for a in sys.argv[1:] if not a.startswith("__") and not a.startswith("--")]
+DATA = ARGS[0] if ARGS else ""
+DURATION_S = float(ARGS[1]) if len(ARGS) > 1 else 1e9  # s of data the player plays
 
 
 def kv(status, key):
@@ -32,6 +34,8 @@ class ReplayEurocTest(unittest.TestCase):
             for line in f:
                 if line.strip() and not line.startswith("#"):
                     stamps.add(int(line.split(",")[0]))
+        first = min(stamps)
+        stamps = set(s for s in stamps if s <= first + DURATION_S * 1e9 + 1e6)
         rospy.init_node("test_replay_euroc")
         lock = threading.Lock()
         alerts, status, odom, diag = {}, {}, [], []
@@ -55,7 +59,12 @@ class ReplayEurocTest(unittest.TestCase):
                 rospy.Subscriber("/thin_wire_vo/status", TrackingStatus, on_status),
                 rospy.Subscriber("/thin_wire_vo/odometry", Odometry, on_odom),
                 rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag)]
-        # 95 frames at 20 Hz played at half speed: ~10 s (+ start-up)
+        t0 = time.time()
+        while time.time() - t0 < 10 and not all(s.get_num_connections() for s in subs[:3]):
+            time.sleep(0.05)
+        with lock:
+            self.assertFalse(alerts, "the player started before the test was subscribed")
+        # 20 Hz frames played at half speed
         t0 = time.time()
         last_n, last_change = 0, time.time()
         while time.time() - t0 < 90:
@@ -95,7 +104,7 @@ class ReplayEurocTest(unittest.TestCase):
                           and kv(s, "imu -> camera rotation").startswith("tf ")), None)
             time.sleep(0.1)
         self.assertIsNotNone(d, "IMU rotation should come from the player's /tf_static")
-        self.assertGreater(int(kv(d, "imu samples received")), 500)
+        self.assertGreater(int(kv(d, "imu samples received")), 0.8 * 200 * min(DURATION_S, 4.7))
         for s in subs:
             s.unregister()
 
