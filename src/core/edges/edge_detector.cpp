@@ -73,7 +73,8 @@ namespace {
 // Vectorised prefilter of one row: gradient L1 norm (an upper bound of the L2 norm) at
 // least l1_min, and, along the image axis closest to the gradient, a DoG sign change with
 // a neighbour such that the crossing may lie within half a pixel of this one (|DoG| here
-// at most 1.5x the neighbour's: the exact test follows on the few survivors). Branch-free
+// at most 1.23x the neighbour's, a margin over the linear-interpolation half-pixel test
+// for the cubic that follows on the few survivors). Branch-free
 // 16-bit arithmetic so that it vectorises.
 TWV_EDGES_MULTIVERSION
 void prefilterRow(const int16_t* __restrict gm, const int16_t* __restrict g,
@@ -92,14 +93,13 @@ void prefilterRow(const int16_t* __restrict gm, const int16_t* __restrict g,
     const int16_t c = d[x];
     const int16_t nm = static_cast<int16_t>((d[x - 1] & m) | (dm[x] & ~m));
     const int16_t np = static_cast<int16_t>((d[x + 1] & m) | (dp[x] & ~m));
-    const uint16_t ac2 = static_cast<uint16_t>(2 * abs16(c));
+    const uint16_t acs = abs16(c);
+    const uint16_t ac2 = static_cast<uint16_t>(acs - (acs >> 3) - (acs >> 4));  // 0.81 |c|
     const uint16_t am = abs16(nm), ap = abs16(np);
-    const uint16_t am3 = static_cast<uint16_t>(am + am + am),
-                   ap3 = static_cast<uint16_t>(ap + ap + ap);
     const int16_t sm = static_cast<int16_t>((c ^ nm) >> 15);  // all ones on a sign change
     const int16_t sp = static_cast<int16_t>((c ^ np) >> 15);
-    const int16_t ok_m = static_cast<int16_t>(sm & -static_cast<int16_t>(ac2 <= am3));
-    const int16_t ok_p = static_cast<int16_t>(sp & -static_cast<int16_t>(ac2 <= ap3));
+    const int16_t ok_m = static_cast<int16_t>(sm & -static_cast<int16_t>(ac2 <= am));
+    const int16_t ok_p = static_cast<int16_t>(sp & -static_cast<int16_t>(ac2 <= ap));
     flags[x] = static_cast<uint8_t>((ok_m | ok_p) & static_cast<int16_t>(l1 >= l1_min));
   }
 }
@@ -130,15 +130,61 @@ static inline float cubicRoot(float q0, float q1, float q2, float q3, float* slo
   return t;
 }
 
-// Scans the DoG for zero crossings. Per pixel: central-difference gradient of the fine
-// image; along the image axis closest to the gradient, the DoG (signed so that it rises
-// along the gradient) must change sign next to the pixel; the crossing is located with a
-// cubic through the 4 samples around it and must lie within half a pixel of the centre
-// (one point per row or column crossed: thinning). The DoG slope across the edge at the
-// crossing must be at least dog_slope_ratio * |grad| (a true step, not a flat or inverted
-// crossing). Subpixel position = the crossing projected on the gradient line through the
-// pixel centre. Candidates above the histogram floor feed the controller; those above the
-// threshold become points.
+// Exact zero-crossing test of a pixel (x, y) whose fixed-point gradient (gx, gy), n2 =
+// |grad|^2 (kGradUnit units) is given. Along the image axis closest to the gradient, the
+// DoG (signed so that it rises along the gradient) must change sign next to the pixel;
+// the crossing is located with a cubic through the 4 samples around it and must lie
+// within half a pixel of the centre (one point per row or column crossed: thinning). The
+// DoG slope across the edge at the crossing must be at least dog_slope_ratio * |grad| (a
+// true step, not a flat or inverted crossing). Subpixel position = the crossing projected
+// on the gradient line through the pixel centre.
+inline bool EdgeDetector::evalPixel(int x, int y, float gx, float gy, float n2,
+                                    Candidate* out) const {
+  const bool along_x = std::abs(gx) >= std::abs(gy);
+  const float g_axis = along_x ? gx : gy;
+  const int step = along_x ? 1 : zc_stride_;
+  const float sgn = g_axis > 0.f ? 1.f : -1.f;
+  const int16_t* c = dog_.ptr<int16_t>(y) + x;
+  const float f0 = sgn * c[0];
+  float t, slope_axis;
+  if (f0 < 0.f) {
+    const float fp = sgn * c[step];
+    if (fp <= 0.f) return false;
+    t = cubicRoot(sgn * c[-step], f0, fp, sgn * c[2 * step], &slope_axis);
+    if (t > 0.5f) return false;
+  } else {
+    const float fm = sgn * c[-step];
+    if (fm >= 0.f) return false;
+    t = cubicRoot(sgn * c[-2 * step], fm, f0, sgn * c[step], &slope_axis) - 1.f;
+    if (t <= -0.5f) return false;
+  }
+  const float norm_s = std::sqrt(n2);  // gradient norm in kGradUnit
+  const float inv = 1.f / norm_s;
+  const float nx = gx * inv, ny = gy * inv;
+  const float cos_axis = std::abs(along_x ? nx : ny);
+  // Slope along the axis = slope across the edge * cos(angle to the axis).
+  if (slope_axis <= zc_slope_ratio_ * norm_s * cos_axis) return false;
+  // Crossing at distance t along the axis; its distance along the gradient is t * cos.
+  const float dist = sgn * t * cos_axis;
+  constexpr float kInvGrad = 1.f / kGradUnit;
+  *out = Candidate{x + dist * nx,
+                   y + dist * ny,
+                   nx,
+                   ny,
+                   gx * kInvGrad,
+                   gy * kInvGrad,
+                   norm_s * kInvGrad,
+                   c[0] * (1.f / edges_internal::kBlurScale),
+                   y * zc_width_ + x,
+                   false};
+  return true;
+}
+
+// Scans the image: a vectorised prefilter per row (flags kept for the whole image, at the
+// weak-point level), then the exact test on flagged pixels above the threshold, which
+// become the strong points. Weak points (hysteresis) are not evaluated here but on demand
+// when linking reaches them (weakPointAt). On every kSubRows-th row, candidates down to
+// the histogram floor are evaluated too, for the controller.
 void EdgeDetector::findZeroCrossings(int width, int height) {
   raw_.clear();
   std::fill(hist_.begin(), hist_.end(), 0u);
@@ -152,26 +198,28 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   const auto l1_bound = [](float v) {
     return static_cast<uint16_t>(std::min(65535.f, std::floor(v * kGradUnit)));
   };
-  // Weak points (hysteresis): kept only in chains that also hold a point above threshold.
   const float weak =
       th * static_cast<float>(std::min(std::max(params_.hysteresis_ratio, 0.0), 1.0));
-  const float weak2 = (weak * kGradUnit) * (weak * kGradUnit);
+  zc_th2_ = th2;
+  zc_weak2_ = (weak * kGradUnit) * (weak * kGradUnit);
   const uint16_t lo_l1 = l1_bound(std::min(lo, weak)), weak_l1 = l1_bound(weak);
-  const float slope_ratio =
+  zc_slope_ratio_ =
       static_cast<float>(params_.dog_slope_ratio) * (edges_internal::kBlurScale / kGradUnit);
-  const int stride = static_cast<int>(dog_.step1());
-  flags_.assign(static_cast<size_t>(width + 7) / 8 * 8, 0);  // whole 8-byte words
-  int candidates = 0, flagged = 0, strong = 0;
+  zc_stride_ = static_cast<int>(dog_.step1());
+  zc_width_ = width;
+  flag_stride_ = (width + 7) / 8 * 8;  // whole 8-byte words per row
+  const size_t flag_size = static_cast<size_t>(flag_stride_) * height;
+  if (flags_.size() != flag_size) flags_.assign(flag_size, 0);  // borders stay 0
+  int candidates = 0, flagged = 0;
   for (int y = 2; y + 2 < height; ++y) {
     const bool sampled = (y % kSubRows) == 0;
-    const float min_n2 = sampled ? std::min(lo2, weak2) : weak2;
+    const float min_n2 = sampled ? lo2 : th2;
     const int16_t* gm = g0_.ptr<int16_t>(y - 1);
     const int16_t* g = g0_.ptr<int16_t>(y);
     const int16_t* gp = g0_.ptr<int16_t>(y + 1);
-    const int16_t* d = dog_.ptr<int16_t>(y);
-    prefilterRow(gm, g, gp, dog_.ptr<int16_t>(y - 1), d, dog_.ptr<int16_t>(y + 1), 2, width - 2,
-                 sampled ? lo_l1 : weak_l1, flags_.data());
-    const uint8_t* fl = flags_.data();
+    uint8_t* fl = flags_.data() + static_cast<size_t>(y) * flag_stride_;
+    prefilterRow(gm, g, gp, dog_.ptr<int16_t>(y - 1), dog_.ptr<int16_t>(y),
+                 dog_.ptr<int16_t>(y + 1), 2, width - 2, sampled ? lo_l1 : weak_l1, fl);
     for (int wx = 0; wx < width; wx += 8) {  // flags are 0/1 bytes: visit set ones only
       uint64_t word;
       std::memcpy(&word, fl + wx, sizeof(word));
@@ -183,52 +231,49 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
         const float gy = static_cast<float>(gp[x] - gm[x]);
         const float n2 = gx * gx + gy * gy;
         if (n2 < min_n2) continue;
-        const bool along_x = std::abs(gx) >= std::abs(gy);
-        const float g_axis = along_x ? gx : gy;
-        const int step = along_x ? 1 : stride;
-        const float sgn = g_axis > 0.f ? 1.f : -1.f;
-        const int16_t* c = d + x;
-        const float f0 = sgn * c[0];
-        float t, slope_axis;
-        if (f0 < 0.f) {
-          const float fp = sgn * c[step];
-          if (fp <= 0.f) continue;
-          t = cubicRoot(sgn * c[-step], f0, fp, sgn * c[2 * step], &slope_axis);
-          if (t > 0.5f) continue;
-        } else {
-          const float fm = sgn * c[-step];
-          if (fm >= 0.f) continue;
-          t = cubicRoot(sgn * c[-2 * step], fm, f0, sgn * c[step], &slope_axis) - 1.f;
-          if (t <= -0.5f) continue;
-        }
-        const float norm_s = std::sqrt(n2);  // gradient norm in kGradUnit
-        const float inv = 1.f / norm_s;
-        const float nx = gx * inv, ny = gy * inv;
-        const float cos_axis = std::abs(along_x ? nx : ny);
-        // Slope along the axis = slope across the edge * cos(angle to the axis).
-        if (slope_axis <= slope_ratio * norm_s * cos_axis) continue;
+        Candidate c;
+        if (!evalPixel(x, y, gx, gy, n2, &c)) continue;
         const bool above = n2 >= th2;
-        if ((sampled && n2 >= lo2) || above) {
-          ++candidates;
-          const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
-          hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] +=
-              above ? 1 : kSubRows;
-        }
-        strong += above;
-        if (n2 < weak2) continue;
-        // Crossing at distance t along the axis; its distance along the gradient is t*cos.
-        const float dist = sgn * t * cos_axis;
-        constexpr float kInvGrad = 1.f / kGradUnit;
-        raw_.push_back(Candidate{x + dist * nx, y + dist * ny, nx, ny, gx * kInvGrad, gy * kInvGrad,
-                                 norm_s * kInvGrad, c[0] * (1.f / edges_internal::kBlurScale),
-                                 y * width + x, above});
+        ++candidates;
+        const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
+        hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] += above ? 1 : kSubRows;
+        if (!above) continue;
+        c.strong = true;
+        raw_.push_back(c);
       }
     }
   }
   stats_.candidates = candidates;
   stats_.prefiltered = flagged;
-  stats_.raw_points = strong;
-  stats_.weak_points = static_cast<int>(raw_.size()) - strong;
+  stats_.raw_points = static_cast<int>(raw_.size());
+}
+
+// Point id at a pixel for the linker: existing point, or a weak point evaluated now if the
+// prefilter flagged the pixel and its gradient lies in [weak, threshold) (stronger ones
+// were decided by the scan). -1: none.
+int EdgeDetector::weakPointAt(int x, int y) {
+  // Every point's pixel is flagged: the dense flag map rules most pixels out before the
+  // (4x larger) index is touched.
+  if (!flags_[static_cast<size_t>(y) * flag_stride_ + x]) return -1;
+  const int pix = y * zc_width_ + x;
+  const int j = raw_index_[pix];
+  if (j != -1) return j >= 0 ? j : -1;  // a point, or -2: already rejected
+  touched_.push_back(pix);
+  raw_index_[pix] = -2;
+  const int16_t* g = g0_.ptr<int16_t>(y);
+  const float gx = static_cast<float>(g[x + 1] - g[x - 1]);
+  const float gy = static_cast<float>(g0_.ptr<int16_t>(y + 1)[x] - g0_.ptr<int16_t>(y - 1)[x]);
+  const float n2 = gx * gx + gy * gy;
+  if (n2 < zc_weak2_ || n2 >= zc_th2_) return -1;
+  Candidate c;
+  if (!evalPixel(x, y, gx, gy, n2, &c)) return -1;
+  const int id = static_cast<int>(raw_.size());
+  raw_.push_back(c);
+  fwd_.push_back(-1);
+  bwd_.push_back(-1);
+  queued_.push_back(0);
+  raw_index_[pix] = id;
+  return id;
 }
 
 // Picks the threshold that would have given the target count on this frame (from the
@@ -272,19 +317,23 @@ void EdgeDetector::updateController() {
 // neighbouring pixels (the usual case, robust to where the subpixel positions sit), then,
 // across gaps, steps k = 2..max_link_distance along the tangent, examining the pixel on
 // the tangent and its two neighbours across the edge. A candidate must lie ahead (or
-// behind) and within 1 px of the tangent line.
+// behind) and within 1 px of the tangent line. Work list: all strong points, plus each
+// weak point once it has been chosen as a link target (hysteresis grows chains into
+// weaker parts without evaluating weak texture elsewhere).
 void EdgeDetector::link(int width) {
-  const int n = static_cast<int>(raw_.size());
-  fwd_.assign(n, -1);
-  bwd_.assign(n, -1);
-  next_.assign(n, -1);
-  prev_.assign(n, -1);
-  const int height = static_cast<int>(raw_index_.size()) / std::max(width, 1);
+  const int n_strong = static_cast<int>(raw_.size());
+  fwd_.assign(n_strong, -1);
+  bwd_.assign(n_strong, -1);
+  queued_.assign(n_strong, 1);
+  work_.clear();
+  for (int i = 0; i < n_strong; ++i) work_.push_back(i);
+  const int height = raw_height_;
   const float cos_max = static_cast<float>(std::cos(params_.link_max_angle_deg * M_PI / 180.0));
   const int max_k = std::max(1, static_cast<int>(std::floor(params_.max_link_distance + 1e-6)));
   constexpr float kMaxPerp = 1.0f;  // px, distance of a link target from the tangent line
-  for (int i = 0; i < n; ++i) {
-    const Candidate& p = raw_[i];
+  for (size_t w = 0; w < work_.size(); ++w) {
+    const int i = work_[w];
+    const Candidate p = raw_[i];  // a copy: raw_ grows while searching
     const float nx = p.nx, ny = p.ny;
     const float tx = -ny, ty = nx;
     const int py = p.pix / width, px = p.pix - py * width;
@@ -298,6 +347,7 @@ void EdgeDetector::link(int width) {
       *perp_out = perp;
       return dx * tx + dy * ty;
     };
+    int best_fi = -1, best_bi = -1;
     float best_f = 1e9f, best_b = 1e9f;
     for (int dy = -1; dy <= 1; ++dy) {
       const int qy = py + dy;
@@ -305,22 +355,22 @@ void EdgeDetector::link(int width) {
       for (int dx = -1; dx <= 1; ++dx) {
         const int qx = px + dx;
         if ((dx == 0 && dy == 0) || qx < 0 || qx >= width) continue;
-        const int j = raw_index_[qy * width + qx];
+        const int j = weakPointAt(qx, qy);
         if (j < 0) continue;
         float perp = 0.f;
         const float along = accept(j, &perp);
         const float score = along * along + perp * perp;
         if (along > 0.f && score < best_f) {
           best_f = score;
-          fwd_[i] = j;
+          best_fi = j;
         } else if (along < 0.f && score < best_b) {
           best_b = score;
-          bwd_[i] = j;
+          best_bi = j;
         }
       }
     }
     for (int dir = 0; dir < 2; ++dir) {
-      int& best = dir == 0 ? fwd_[i] : bwd_[i];
+      int& best = dir == 0 ? best_fi : best_bi;
       if (best >= 0) continue;
       const float s = dir == 0 ? 1.f : -1.f;
       for (int k = 2; k <= max_k && best < 0; ++k) {
@@ -329,7 +379,7 @@ void EdgeDetector::link(int width) {
           const int qx = roundToInt(p.x + s * k * tx + off * nx);
           const int qy = roundToInt(p.y + s * k * ty + off * ny);
           if (qx < 0 || qy < 0 || qx >= width || qy >= height) continue;
-          const int j = raw_index_[qy * width + qx];
+          const int j = weakPointAt(qx, qy);
           if (j < 0 || j == i) continue;
           float perp = 0.f;
           const float along = s * accept(j, &perp);
@@ -342,7 +392,18 @@ void EdgeDetector::link(int width) {
         }
       }
     }
+    fwd_[i] = best_fi;
+    bwd_[i] = best_bi;
+    for (int j : {best_fi, best_bi}) {
+      if (j >= 0 && !queued_[j]) {
+        queued_[j] = 1;
+        work_.push_back(j);
+      }
+    }
   }
+  const int n = static_cast<int>(raw_.size());
+  next_.assign(n, -1);
+  prev_.assign(n, -1);
   // Mutual links first, then one-sided ones where both ends are still free, so that
   // a.next == b always implies b.prev == a.
   for (int i = 0; i < n; ++i) {
@@ -433,7 +494,8 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
 
   const int kept = static_cast<int>(out.points.size());
   for (int i = 0; i < n; ++i) {
-    if (new_id_[i] >= 0) continue;
+    // Filtered points for debugging: strong ones only (weak ones were never edges).
+    if (new_id_[i] >= 0 || !raw_[i].strong) continue;
     const Candidate& c = raw_[i];
     EdgePoint p;
     p.pos_px = Eigen::Vector2f(c.x, c.y);
@@ -444,8 +506,8 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
     p.filtered = true;
     out.points.push_back(p);
   }
-  for (int i = 0; i < n; ++i)
-    if (new_id_[i] >= 0) out.index[raw_[i].pix] = new_id_[i];
+  for (int pix : touched_) out.index[pix] = -1;  // rejected pixels (-2) and weak points
+  for (int i = 0; i < n; ++i) out.index[raw_[i].pix] = new_id_[i];  // -1 unless kept
   stats_.kept_points = kept;
   stats_.chains = static_cast<int>(out.chains.size());
 }
@@ -559,12 +621,16 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   stats_.detect_ms = sw.ms();
 
   sw.restart();
-  if (raw_index_.size() != static_cast<size_t>(w) * h)
-    raw_index_.assign(static_cast<size_t>(w) * h, -1);
+  // While linking, out.index holds raw ids (-2: pixel evaluated and rejected); it is
+  // rewritten with output ids once the chains are built.
+  raw_index_ = out.index.data();
+  raw_height_ = h;
   for (size_t i = 0; i < raw_.size(); ++i) raw_index_[raw_[i].pix] = static_cast<int>(i);
   link(w);
   buildChainsAndFilter(out);
-  for (const Candidate& c : raw_) raw_index_[c.pix] = -1;
+  touched_.clear();
+  raw_index_ = nullptr;
+  stats_.weak_points = static_cast<int>(raw_.size()) - stats_.raw_points;
   updateController();
   stats_.link_ms = sw.ms();
 

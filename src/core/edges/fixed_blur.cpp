@@ -113,37 +113,44 @@ FixedKernel makeKernel(double sigma) {
   return k;
 }
 
+// Horizontal results live in ring buffers of 2R+1 rows (R = the larger radius), so the
+// whole sweep touches the input, g0 and dog images once and a few tens of KB besides.
 void DualBlur::run(const cv::Mat& gray, const FixedKernel& k0, const FixedKernel& k1, cv::Mat& g0,
                    cv::Mat& dog) {
   const int w = gray.cols, h = gray.rows;
   const int r = std::max(k0.radius, k1.radius);
+  const int ring = 2 * r + 1;
   pad_.resize(static_cast<size_t>(w) + 2 * r);
   acc_.resize(static_cast<size_t>(w) * 3);
-  h0_.create(h, w, CV_16UC1);
-  h1_.create(h, w, CV_16UC1);
+  h0_.create(ring, w, CV_16UC1);
+  h1_.create(ring, w, CV_16UC1);
   g0.create(h, w, CV_16SC1);
   dog.create(h, w, CV_16SC1);
   uint16_t* c = pad_.data() + r;
-  for (int y = 0; y < h; ++y) {
-    const uint8_t* in = gray.ptr<uint8_t>(y);
+  uint16_t* tmp = acc_.data() + 2 * w;
+  int computed = 0;  // horizontal rows done so far
+  auto horizontal = [&](int row) {
+    const uint8_t* in = gray.ptr<uint8_t>(row);
     widenRow(in, w, c);
     for (int x = 1; x <= r; ++x) {
       c[-x] = in[0];
       c[w - 1 + x] = in[w - 1];
     }
-    uint16_t* tmp = acc_.data() + 2 * w;
-    horizontalRow(c, w, k0.h.data(), k0.radius, tmp, h0_.ptr<uint16_t>(y));
-    horizontalRow(c, w, k1.h.data(), k1.radius, tmp, h1_.ptr<uint16_t>(y));
-  }
+    horizontalRow(c, w, k0.h.data(), k0.radius, tmp, h0_.ptr<uint16_t>(row % ring));
+    horizontalRow(c, w, k1.h.data(), k1.radius, tmp, h1_.ptr<uint16_t>(row % ring));
+  };
   const uint16_t* rows[2 * 64 + 1];
   uint16_t* a0 = acc_.data();
   uint16_t* a1 = acc_.data() + w;
   for (int y = 0; y < h; ++y) {
+    // Rows y-r .. y+r (clamped) are needed; row y-r-1 is no longer, so its slot is free.
+    for (const int last = std::min(y + r, h - 1); computed <= last; ++computed)
+      horizontal(computed);
     for (int k = -k0.radius; k <= k0.radius; ++k)
-      rows[k0.radius + k] = h0_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1));
+      rows[k0.radius + k] = h0_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1) % ring);
     verticalRow(rows, w, k0.v.data(), k0.radius, a0);
     for (int k = -k1.radius; k <= k1.radius; ++k)
-      rows[k1.radius + k] = h1_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1));
+      rows[k1.radius + k] = h1_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1) % ring);
     verticalRow(rows, w, k1.v.data(), k1.radius, a1);
     int16_t* g0row = g0.ptr<int16_t>(y);
     storeG0(a0, w, g0row);

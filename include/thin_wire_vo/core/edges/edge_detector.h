@@ -78,7 +78,7 @@ struct EdgeStats {
   int prefiltered = 0;    // pixels passing the vectorised prefilter (evaluated exactly)
   int candidates = 0;     // zero crossings passing the slope test above the histogram floor
   int raw_points = 0;     // above the threshold, before filtering (what the controller holds)
-  int weak_points = 0;    // in [hysteresis_ratio x threshold, threshold), before filtering
+  int weak_points = 0;    // in [hysteresis_ratio x threshold, threshold) reached by linking
   int target_points = 0;  // controller target for this image size
   int kept_points = 0;    // after small-component filtering
   int chains = 0;
@@ -117,6 +117,8 @@ class EdgeDetector {
   void smooth(const cv::Mat& gray);
   void findZeroCrossings(int width, int height);
   void updateController();
+  bool evalPixel(int x, int y, float gx, float gy, float n2, Candidate* out) const;
+  int weakPointAt(int x, int y);
   void link(int width);
   void buildChainsAndFilter(EdgeMap& out);
   void labelWires(EdgeMap& out);
@@ -130,10 +132,18 @@ class EdgeDetector {
   // Work buffers, reused across frames.
   edges_internal::FixedKernel k0_, k1_;
   edges_internal::DualBlur blur_;
-  cv::Mat g0_, dog_;              // CV_16SC1, kBlurScale units per grey level
-  std::vector<uint8_t> flags_;    // per-row prefilter result
-  std::vector<Candidate> raw_;    // points above threshold, raster order
-  std::vector<int> raw_index_;    // width*height, raw id or -1 (only raw pixels are set)
+  cv::Mat g0_, dog_;            // CV_16SC1, kBlurScale units per grey level
+  std::vector<uint8_t> flags_;  // prefilter result per pixel (rows of flag_stride_ bytes)
+  int flag_stride_ = 0;
+  // Per-frame constants of the zero-crossing test (fixed-point units).
+  float zc_th2_ = 0.f, zc_weak2_ = 0.f, zc_slope_ratio_ = 0.f;
+  int zc_stride_ = 0, zc_width_ = 0;
+  std::vector<int> touched_;     // pixels the linker evaluated lazily
+  std::vector<int> work_;        // linker work list (raw ids)
+  std::vector<uint8_t> queued_;  // per raw point: in the work list
+  std::vector<Candidate> raw_;   // points above threshold, raster order
+  int* raw_index_ = nullptr;     // = out.index while linking: raw id, -1, -2 rejected
+  int raw_height_ = 0;
   std::vector<int> fwd_, bwd_;    // link search results per raw point
   std::vector<int> next_, prev_;  // mutual links per raw point
   std::vector<int> chain_of_;     // chain per raw point during traversal

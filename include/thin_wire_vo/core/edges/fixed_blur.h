@@ -33,7 +33,7 @@ class DualBlur {
  private:
   std::vector<uint16_t> pad_;  // padded input row
   std::vector<uint16_t> acc_;  // row accumulator
-  cv::Mat h0_, h1_;            // horizontal results, CV_16UC1 at kBlurScale per grey
+  cv::Mat h0_, h1_;            // ring buffers of horizontal rows, CV_16UC1, kBlurScale/grey
 };
 
 }  // namespace edges_internal
