@@ -25,7 +25,7 @@
   <arg name="manager" default="" doc="nodelet manager to load into; empty = start our own"/>
   <arg name="standalone" default="false" doc="run thin_wire_vo_node instead of a nodelet"/>
   <arg name="name" default="thin_wire_vo" doc="node / nodelet name (= private namespace of the outputs)"/>
-  <arg name="use_imu" default="true" doc="subscribe to and fuse the IMU (runs visual-only without samples)"/>
+  <arg name="use_imu" default="" doc="true/false: subscribe to and fuse the IMU (visual-only without samples); empty = general/use_imu of the config"/>
   <arg name="base_frame" default="" doc="child frame of odom in tf and odometry; empty = the image frame_id"/>
   <arg name="odom_frame" default="odom"/>
   <arg name="publish_tf" default="true"/>
@@ -45,7 +45,7 @@
   <node unless="$(arg standalone)" pkg="nodelet" type="nodelet" name="$(arg name)"
         args="load thin_wire_vo/VoNodelet $(arg _manager) --no-bond" output="$(arg output)">
     <rosparam command="load" file="$(arg config)"/>
-    <param name="use_imu" value="$(arg use_imu)"/>
+    <param if="$(eval str(arg('use_imu')) != '')" name="use_imu" value="$(arg use_imu)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
     <param name="odom_frame" value="$(arg odom_frame)"/>
     <param name="publish_tf" value="$(arg publish_tf)"/>
@@ -59,7 +59,7 @@
   <node if="$(arg standalone)" pkg="thin_wire_vo" type="thin_wire_vo_node" name="$(arg name)"
         output="$(arg output)">
     <rosparam command="load" file="$(arg config)"/>
-    <param name="use_imu" value="$(arg use_imu)"/>
+    <param if="$(eval str(arg('use_imu')) != '')" name="use_imu" value="$(arg use_imu)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
     <param name="odom_frame" value="$(arg odom_frame)"/>
     <param name="publish_tf" value="$(arg publish_tf)"/>
