@@ -248,6 +248,10 @@ SceneConfig builtinScene(const std::string& name, int seed) {
     s.left_anchor = "facade";
     c.wires.push_back(s);
   }
+  // On a street the right-hand anchor pole stands on the sidewalk, before the kerb (>= 1.5 m).
+  if (c.world.environment == "street")
+    for (WireSpec& s : c.wires)
+      if (s.level != "side" && s.right_anchor == "pole") s.right_m = r.uniform(1.1, 1.4);
   return c;
 }
 

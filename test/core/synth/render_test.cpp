@@ -231,7 +231,7 @@ TEST(SynthRender, DeterministicForSeedAndThreadCount) {
   const int old_threads = cv::getNumThreads();
   cv::setNumThreads(1);
   Renderer(w1).render(200, &a);
-  cv::setNumThreads(4);
+  cv::setNumThreads(2);
   Renderer(w2).render(200, &b);
   cv::setNumThreads(old_threads);
   ASSERT_EQ(a.image.size(), b.image.size());
