@@ -13,10 +13,14 @@ namespace fs = std::filesystem;
 
 const char* inputKindName(InputKind k) {
   switch (k) {
-    case InputKind::kRosbag: return "rosbag";
-    case InputKind::kEuroc: return "euroc";
-    case InputKind::kPhone: return "phone";
-    default: return "unknown";
+    case InputKind::kRosbag:
+      return "rosbag";
+    case InputKind::kEuroc:
+      return "euroc";
+    case InputKind::kPhone:
+      return "phone";
+    default:
+      return "unknown";
   }
 }
 
@@ -157,10 +161,14 @@ bool toMono8(const cv::Mat& src, const std::string& encoding, cv::Mat* gray, cv:
 std::unique_ptr<DatasetReader> openDataset(const std::string& path, const DatasetOptions& opts,
                                            std::string* error) {
   switch (detectInputKind(path, error)) {
-    case InputKind::kRosbag: return openRosbag(path, opts, error);
-    case InputKind::kEuroc: return openEuroc(path, opts, error);
-    case InputKind::kPhone: return openPhone(path, opts, error);
-    default: return nullptr;
+    case InputKind::kRosbag:
+      return openRosbag(path, opts, error);
+    case InputKind::kEuroc:
+      return openEuroc(path, opts, error);
+    case InputKind::kPhone:
+      return openPhone(path, opts, error);
+    default:
+      return nullptr;
   }
 }
 

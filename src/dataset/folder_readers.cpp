@@ -16,11 +16,16 @@ namespace {
 
 std::string encodingOf(const cv::Mat& m) {
   switch (m.type()) {
-    case CV_8UC1: return "mono8";
-    case CV_16UC1: return "mono16";
-    case CV_8UC3: return "bgr8";  // imread's order
-    case CV_8UC4: return "bgra8";
-    default: return "unknown";
+    case CV_8UC1:
+      return "mono8";
+    case CV_16UC1:
+      return "mono16";
+    case CV_8UC3:
+      return "bgr8";  // imread's order
+    case CV_8UC4:
+      return "bgra8";
+    default:
+      return "unknown";
   }
 }
 
@@ -227,9 +232,12 @@ bool findPhoneLayout(const std::string& path, PhoneLayout* L, std::string* error
   for (const auto& de : fs::directory_iterator(path, ec)) {
     const fs::path& p = de.path();
     if (de.is_regular_file(ec)) {
-      if (isImageFile(p)) top_images.push_back(p.filename().string());
-      else if (hasExtension(p, {".csv"})) csvs.push_back(p.string());
-      else if (hasExtension(p, {".yaml", ".yml"})) yamls.push_back(p.string());
+      if (isImageFile(p))
+        top_images.push_back(p.filename().string());
+      else if (hasExtension(p, {".csv"}))
+        csvs.push_back(p.string());
+      else if (hasExtension(p, {".yaml", ".yml"}))
+        yamls.push_back(p.string());
     } else if (de.is_directory(ec)) {
       for (const auto& d2 : fs::directory_iterator(p, ec))
         if (d2.is_regular_file(ec) && isImageFile(d2.path())) {
@@ -275,12 +283,16 @@ bool findPhoneLayout(const std::string& path, PhoneLayout* L, std::string* error
   }
   std::sort(L->images.begin(), L->images.end());
   std::string missing;
-  auto need = [&missing](const std::string& what) { missing += (missing.empty() ? " " : ", ") + what; };
+  auto need = [&missing](const std::string& what) {
+    missing += (missing.empty() ? " " : ", ") + what;
+  };
   if (L->images.empty()) need("image files (.png/.jpg)");
   L->imu_csv = csvs.empty() ? "" : pick(csvs, {"imu", "sensor", "inertial"});
-  if (L->imu_csv.empty()) need(csvs.empty() ? "an IMU *.csv" : "a single IMU *.csv (several found; name one imu*.csv)");
+  if (L->imu_csv.empty())
+    need(csvs.empty() ? "an IMU *.csv" : "a single IMU *.csv (several found; name one imu*.csv)");
   L->camera_yaml = yamls.empty() ? "" : pick(yamls, {"cam", "calib", "intrinsic"});
-  if (L->camera_yaml.empty()) need(yamls.empty() ? "a camera *.yaml" : "a single camera *.yaml (several found)");
+  if (L->camera_yaml.empty())
+    need(yamls.empty() ? "a camera *.yaml" : "a single camera *.yaml (several found)");
   if (!missing.empty()) {
     *error = "missing" + missing;
     return false;
@@ -351,8 +363,8 @@ bool PhoneReader::open(const std::string& path, const DatasetOptions& opts, std:
            names[order[k]] + " have the same stamp (second skipped)");
       continue;
     }
-    frames_.push_back({t, (fs::path(L.images_dir) / names[order[k]]).string(),
-                       static_cast<int>(frames_.size())});
+    frames_.push_back(
+        {t, (fs::path(L.images_dir) / names[order[k]]).string(), static_cast<int>(frames_.size())});
   }
 
   // Image size vs calibration: a uniformly resized recording rescales the intrinsics.
@@ -360,7 +372,8 @@ bool PhoneReader::open(const std::string& path, const DatasetOptions& opts, std:
     cv::Mat probe = cv::imread(f.path, cv::IMREAD_UNCHANGED);
     if (probe.empty()) continue;
     if (probe.cols != camera_.width || probe.rows != camera_.height) {
-      const double sx = double(probe.cols) / camera_.width, sy = double(probe.rows) / camera_.height;
+      const double sx = double(probe.cols) / camera_.width,
+                   sy = double(probe.rows) / camera_.height;
       if (std::fabs(sx / sy - 1.0) > 0.01) {
         *error = "frames are " + std::to_string(probe.cols) + "x" + std::to_string(probe.rows) +
                  " but " + L.camera_yaml + " is for " + std::to_string(camera_.width) + "x" +

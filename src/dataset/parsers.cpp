@@ -206,35 +206,47 @@ TimeUnit unitFromTokens(const std::vector<std::string>& toks) {
 }  // namespace
 
 void ParseReport::add(const std::string& where, int line, const std::string& msg) {
-  if (issues.size() < kMaxIssues)
-    issues.push_back(where + ":" + std::to_string(line) + ": " + msg);
+  if (issues.size() < kMaxIssues) issues.push_back(where + ":" + std::to_string(line) + ": " + msg);
 }
 
 long double rawToSeconds(long double raw, TimeUnit u) {
   switch (u) {
-    case TimeUnit::kNs: return raw / 1e9L;
-    case TimeUnit::kUs: return raw / 1e6L;
-    case TimeUnit::kMs: return raw / 1e3L;
-    default: return raw;
+    case TimeUnit::kNs:
+      return raw / 1e9L;
+    case TimeUnit::kUs:
+      return raw / 1e6L;
+    case TimeUnit::kMs:
+      return raw / 1e3L;
+    default:
+      return raw;
   }
 }
 
 double timeUnitToSeconds(TimeUnit u) {
   switch (u) {
-    case TimeUnit::kNs: return 1e-9;
-    case TimeUnit::kUs: return 1e-6;
-    case TimeUnit::kMs: return 1e-3;
-    default: return 1.0;
+    case TimeUnit::kNs:
+      return 1e-9;
+    case TimeUnit::kUs:
+      return 1e-6;
+    case TimeUnit::kMs:
+      return 1e-3;
+    default:
+      return 1.0;
   }
 }
 
 const char* timeUnitName(TimeUnit u) {
   switch (u) {
-    case TimeUnit::kNs: return "ns";
-    case TimeUnit::kUs: return "us";
-    case TimeUnit::kMs: return "ms";
-    case TimeUnit::kS: return "s";
-    default: return "auto";
+    case TimeUnit::kNs:
+      return "ns";
+    case TimeUnit::kUs:
+      return "us";
+    case TimeUnit::kMs:
+      return "ms";
+    case TimeUnit::kS:
+      return "s";
+    default:
+      return "auto";
   }
 }
 
@@ -404,8 +416,8 @@ bool parseEurocSensorYaml(const std::string& text, EurocSensor* s, std::string* 
     c.fy = v[1];
     c.cx = v[2];
     c.cy = v[3];
-    if (!readNumbers(child(root, "resolution"), &v) || v.size() != 2 || v[0] < 1 ||
-        v[1] < 1 || v[0] > 1e5 || v[1] > 1e5) {
+    if (!readNumbers(child(root, "resolution"), &v) || v.size() != 2 || v[0] < 1 || v[1] < 1 ||
+        v[0] > 1e5 || v[1] > 1e5) {
       *error = "resolution: expected [width, height]";
       return false;
     }
@@ -521,9 +533,12 @@ bool detectImuCsvLayout(const std::string& header_in, ImuCsvLayout* L, std::stri
             const std::string s(suf);
             return t.size() > s.size() && t.compare(t.size() - s.size(), s.size(), s) == 0;
           };
-          if (ends("ns")) L->time_unit = TimeUnit::kNs;
-          else if (ends("us")) L->time_unit = TimeUnit::kUs;
-          else if (ends("ms")) L->time_unit = TimeUnit::kMs;
+          if (ends("ns"))
+            L->time_unit = TimeUnit::kNs;
+          else if (ends("us"))
+            L->time_unit = TimeUnit::kUs;
+          else if (ends("ms"))
+            L->time_unit = TimeUnit::kMs;
         }
       }
       continue;
@@ -577,7 +592,8 @@ bool detectImuCsvLayout(const std::string& header_in, ImuCsvLayout* L, std::stri
   for (int a = 0; a < 3; ++a)
     if (L->accel_col[a] < 0) missing += std::string(" accel_") + ax[a];
   if (!missing.empty()) {
-    *error = "IMU CSV header lacks columns:" + missing + " (header: '" + trim(header_in).substr(0, 120) + "')";
+    *error = "IMU CSV header lacks columns:" + missing + " (header: '" +
+             trim(header_in).substr(0, 120) + "')";
     return false;
   }
   return true;
@@ -622,7 +638,7 @@ bool parseImuCsv(const std::string& text, const std::string& where, std::vector<
     Raw r;
     r.line = ln;
     bool frac = false, ok = parseNumber(f[L.time_col], &r.t, &frac);
-    const int cols[6] = {L.gyro_col[0], L.gyro_col[1], L.gyro_col[2],
+    const int cols[6] = {L.gyro_col[0],  L.gyro_col[1],  L.gyro_col[2],
                          L.accel_col[0], L.accel_col[1], L.accel_col[2]};
     for (int k = 0; k < 6 && ok; ++k) {
       long double x;
@@ -698,8 +714,8 @@ bool parseCameraCalibrationYaml(const std::string& text, CameraYaml* out, std::s
       return false;
     }
     c.fx = v[0], c.fy = v[1], c.cx = v[2], c.cy = v[3];
-    if (!readNumbers(child(kalibr, "resolution"), &v) || v.size() != 2 || v[0] < 1 ||
-        v[1] < 1 || v[0] > 1e5 || v[1] > 1e5) {
+    if (!readNumbers(child(kalibr, "resolution"), &v) || v.size() != 2 || v[0] < 1 || v[1] < 1 ||
+        v[0] > 1e5 || v[1] > 1e5) {
       *error = "cam0.resolution: expected [width, height]";
       return false;
     }

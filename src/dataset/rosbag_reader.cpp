@@ -40,8 +40,7 @@ bool cameraFromInfo(const sensor_msgs::CameraInfo& ci, CameraModel* cam, std::st
   c.cx = ci.K[2];
   c.fy = ci.K[4];
   c.cy = ci.K[5];
-  if (!setDistortion(ci.distortion_model, std::vector<double>(ci.D.begin(), ci.D.end()), &c,
-                     error))
+  if (!setDistortion(ci.distortion_model, std::vector<double>(ci.D.begin(), ci.D.end()), &c, error))
     return false;
   if (!c.valid()) {
     *error = "camera_info without a valid calibration (K or size zero)";
@@ -205,9 +204,8 @@ bool RosbagReader::open(const std::string& path, const DatasetOptions& opts, std
         !chooseTopic(types, {kInfoType}, opts.camera_info_topic, "camera_info",
                      "--camera-info-topic", true, &info_topic_, error))
       return false;
-    if (opts.read_imu &&
-        !chooseTopic(types, {kImuType}, opts.imu_topic, "IMU", "--imu-topic", false, &imu_topic_,
-                     error))
+    if (opts.read_imu && !chooseTopic(types, {kImuType}, opts.imu_topic, "IMU", "--imu-topic",
+                                      false, &imu_topic_, error))
       return false;
 
     // IMU and camera_info are small: preload and sort them by header stamp.
@@ -263,7 +261,8 @@ bool RosbagReader::open(const std::string& path, const DatasetOptions& opts, std
            " have stamps earlier than the previous one (sorted)");
     if (stats_.imu_duplicates > 0)
       warn(std::to_string(stats_.imu_duplicates) + " IMU messages with duplicated stamps dropped");
-    std::stable_sort(pre_.begin(), pre_.end(), [](const Pre& a, const Pre& b) { return a.t < b.t; });
+    std::stable_sort(pre_.begin(), pre_.end(),
+                     [](const Pre& a, const Pre& b) { return a.t < b.t; });
     std::stable_sort(cams_.begin(), cams_.end(),
                      [](const auto& a, const auto& b) { return a.first < b.first; });
     if (cams_.empty()) {
@@ -302,14 +301,15 @@ bool RosbagReader::open(const std::string& path, const DatasetOptions& opts, std
         auto tf = m.instantiate<tf2_msgs::TFMessage>();
         if (!tf) continue;
         for (const auto& ts : tf->transforms) {
-          const bool fwd = ts.header.frame_id == image_frame_id_ && ts.child_frame_id == imu_frame_id_;
-          const bool rev = ts.header.frame_id == imu_frame_id_ && ts.child_frame_id == image_frame_id_;
+          const bool fwd =
+              ts.header.frame_id == image_frame_id_ && ts.child_frame_id == imu_frame_id_;
+          const bool rev =
+              ts.header.frame_id == imu_frame_id_ && ts.child_frame_id == image_frame_id_;
           if (!fwd && !rev) continue;
           Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
           const auto& q = ts.transform.rotation;
           T.linear() = Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized().toRotationMatrix();
-          T.translation() = Eigen::Vector3d(ts.transform.translation.x,
-                                            ts.transform.translation.y,
+          T.translation() = Eigen::Vector3d(ts.transform.translation.x, ts.transform.translation.y,
                                             ts.transform.translation.z);
           T_cam_imu_ = fwd ? T : T.inverse();  // parent=cam, child=imu maps imu -> cam
           has_T_cam_imu_ = true;
@@ -386,7 +386,8 @@ bool RosbagReader::loadPending() {
     }
     ++it_;
     if (t < seek_t_) continue;
-    if (ok && !toMono8(raw, enc, &pending_.gray, opts_.keep_color ? &pending_.color : nullptr, &err))
+    if (ok &&
+        !toMono8(raw, enc, &pending_.gray, opts_.keep_color ? &pending_.color : nullptr, &err))
       ok = false;
     if (!ok) {
       if (err.find("unsupported") != std::string::npos)
@@ -405,8 +406,8 @@ bool RosbagReader::loadPending() {
     if (pending_.gray.cols != cam->width || pending_.gray.rows != cam->height) {
       ++stats_.frames_corrupt;
       warn("image at " + std::to_string(t) + " s is " + std::to_string(pending_.gray.cols) + "x" +
-           std::to_string(pending_.gray.rows) + ", camera_info says " +
-           std::to_string(cam->width) + "x" + std::to_string(cam->height) + " (skipped)");
+           std::to_string(pending_.gray.rows) + ", camera_info says " + std::to_string(cam->width) +
+           "x" + std::to_string(cam->height) + " (skipped)");
       continue;
     }
     pending_.type = EventType::kImage;

@@ -97,7 +97,8 @@ int toBag(int argc, char** argv) {
     }
   }
   if (in.empty() || out.empty()) {
-    std::cerr << "dataset_player: usage: dataset_player --to-bag DIR OUT.bag [--mono] [--frame-id F]\n";
+    std::cerr
+        << "dataset_player: usage: dataset_player --to-bag DIR OUT.bag [--mono] [--frame-id F]\n";
     return 2;
   }
   std::string err;
@@ -107,7 +108,8 @@ int toBag(int argc, char** argv) {
     return 1;
   }
   if (kind == InputKind::kRosbag) {
-    std::cerr << "dataset_player: --to-bag converts a folder dataset; " << in << " is already a bag\n";
+    std::cerr << "dataset_player: --to-bag converts a folder dataset; " << in
+              << " is already a bag\n";
     return 1;
   }
   DatasetOptions o;
@@ -126,8 +128,9 @@ int toBag(int argc, char** argv) {
     return 1;
   }
   std::cout << "dataset_player: wrote " << out << ": " << res.frames << " frames on "
-            << w.image_topic << " + " << w.camera_info_topic << ", " << res.imu << " IMU samples on "
-            << w.imu_topic << (reader->hasTCamImu() ? ", extrinsic on /tf_static" : "") << " ("
+            << w.image_topic << " + " << w.camera_info_topic << ", " << res.imu
+            << " IMU samples on " << w.imu_topic
+            << (reader->hasTCamImu() ? ", extrinsic on /tf_static" : "") << " ("
             << reader->stats().frames_missing + reader->stats().frames_corrupt
             << " frames skipped)\n";
   return 0;
@@ -232,7 +235,8 @@ int Player::run(const std::string& input_arg) {
     ROS_FATAL("dataset_player: %s", err.c_str());
     return 1;
   }
-  ROS_INFO("dataset_player: %s, %d frames", reader->description().c_str(), reader->framesExpected());
+  ROS_INFO("dataset_player: %s, %d frames", reader->description().c_str(),
+           reader->framesExpected());
 
   cam_pub_ = it_.advertiseCamera("image", 5, latch);
   if (use_imu) imu_pub_ = nh_.advertise<sensor_msgs::Imu>("imu", 400);
@@ -339,10 +343,10 @@ int Player::run(const std::string& input_arg) {
     ROS_INFO("dataset_player: loop %d done (%d frames so far)", loops, frames);
   }
   const DatasetStats& st = reader->stats();
-  ROS_INFO("dataset_player: played %d frames (%d loops), %d IMU samples; skipped %d missing, %d "
-           "corrupt, %d bad-encoding frames",
-           frames, loops, st.imu_samples, st.frames_missing, st.frames_corrupt,
-           st.frames_bad_encoding);
+  ROS_INFO(
+      "dataset_player: played %d frames (%d loops), %d IMU samples; skipped %d missing, %d "
+      "corrupt, %d bad-encoding frames",
+      frames, loops, st.imu_samples, st.frames_missing, st.frames_corrupt, st.frames_bad_encoding);
   if (latch && ros::ok()) {
     ROS_INFO("dataset_player: end of data, latching (Ctrl-C to quit)");
     ros::waitForShutdown();

@@ -141,16 +141,20 @@ std::string jnum(double v) {
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return std::nan("");
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::floor(p * (v.size() - 1) + 0.5)));
+  const size_t k =
+      std::min(v.size() - 1, static_cast<size_t>(std::floor(p * (v.size() - 1) + 0.5)));
   std::nth_element(v.begin(), v.begin() + k, v.end());
   return v[k];
 }
 
 const char* scaleSourceName(ScaleSource s) {
   switch (s) {
-    case ScaleSource::kCameraHeight: return "camera_height";
-    case ScaleSource::kImu: return "imu";
-    default: return "none";
+    case ScaleSource::kCameraHeight:
+      return "camera_height";
+    case ScaleSource::kImu:
+      return "imu";
+    default:
+      return "none";
   }
 }
 
@@ -305,10 +309,17 @@ int main(int argc, char** argv) {
     }
     const FrameStatus status = pipeline.processFrame(ev.t, ev.gray, &res);
     switch (status) {
-      case FrameStatus::kSkippedDuplicate: ++skipped["duplicate_stamp"]; break;
-      case FrameStatus::kSkippedBadImage: ++skipped["bad_image"]; break;
-      case FrameStatus::kSkippedNoCamera: ++skipped["no_camera"]; break;
-      case FrameStatus::kProcessed: break;
+      case FrameStatus::kSkippedDuplicate:
+        ++skipped["duplicate_stamp"];
+        break;
+      case FrameStatus::kSkippedBadImage:
+        ++skipped["bad_image"];
+        break;
+      case FrameStatus::kSkippedNoCamera:
+        ++skipped["no_camera"];
+        break;
+      case FrameStatus::kProcessed:
+        break;
     }
     progress.update(frames_seen);
     if (status != FrameStatus::kProcessed) continue;
@@ -331,16 +342,17 @@ int main(int argc, char** argv) {
       ++alert_rows;
     }
     const StageTimes& T = res.times;
-    std::fprintf(timing,
-                 "%.9f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%.4f,%.4f,%d,%.9g,%d,%.4f,%d,"
-                 "%d,%s,%zu\n",
-                 res.stamp, T.edges, T.tracking, T.mapping, T.imu, T.wires, T.total, read_ms,
-                 res.edge_points, res.chains, res.wire_candidate_points, res.tracked_points,
-                 res.matched_points, res.edge_threshold, res.tracking_quality,
-                 static_cast<int>(res.state), res.scale, static_cast<int>(res.scale_source),
-                 res.scale_confidence, res.gravity_known ? 1 : 0, res.imu_active ? 1 : 0,
-                 std::isfinite(res.camera_height_m) ? jnum(res.camera_height_m).c_str() : "",
-                 res.alerts.size());
+    std::fprintf(
+        timing,
+        "%.9f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%.4f,%.4f,%d,%.9g,%d,%.4f,%d,"
+        "%d,%s,%zu\n",
+        res.stamp, T.edges, T.tracking, T.mapping, T.imu, T.wires, T.total, read_ms,
+        res.edge_points, res.chains, res.wire_candidate_points, res.tracked_points,
+        res.matched_points, res.edge_threshold, res.tracking_quality, static_cast<int>(res.state),
+        res.scale, static_cast<int>(res.scale_source), res.scale_confidence,
+        res.gravity_known ? 1 : 0, res.imu_active ? 1 : 0,
+        std::isfinite(res.camera_height_m) ? jnum(res.camera_height_m).c_str() : "",
+        res.alerts.size());
     st_edges.push_back(T.edges);
     st_tracking.push_back(T.tracking);
     st_mapping.push_back(T.mapping);
@@ -366,18 +378,20 @@ int main(int argc, char** argv) {
 
   FILE* js = openOut(out / "summary.json");
   auto stage = [&](const char* name, const std::vector<double>& v, bool comma) {
-    std::fprintf(js, "    %s: {\"median_ms\": %s, \"p95_ms\": %s, \"mean_ms\": %s}%s\n",
-                 jsonEscape(name).c_str(), jnum(percentile(v, 0.5)).c_str(),
-                 jnum(percentile(v, 0.95)).c_str(),
-                 jnum(v.empty() ? NAN : std::accumulate(v.begin(), v.end(), 0.0) / v.size()).c_str(),
-                 comma ? "," : "");
+    std::fprintf(
+        js, "    %s: {\"median_ms\": %s, \"p95_ms\": %s, \"mean_ms\": %s}%s\n",
+        jsonEscape(name).c_str(), jnum(percentile(v, 0.5)).c_str(),
+        jnum(percentile(v, 0.95)).c_str(),
+        jnum(v.empty() ? NAN : std::accumulate(v.begin(), v.end(), 0.0) / v.size()).c_str(),
+        comma ? "," : "");
   };
   std::fprintf(js, "{\n");
   std::fprintf(js, "  \"input\": %s,\n", jsonEscape(args.input).c_str());
   std::fprintf(js, "  \"input_kind\": %s,\n", jsonEscape(inputKindName(reader->kind())).c_str());
   std::fprintf(js, "  \"input_description\": %s,\n", jsonEscape(reader->description()).c_str());
-  std::fprintf(js, "  \"params_file\": %s,\n",
-               args.config.empty() ? "null" : jsonEscape(fs::absolute(args.config).string()).c_str());
+  std::fprintf(
+      js, "  \"params_file\": %s,\n",
+      args.config.empty() ? "null" : jsonEscape(fs::absolute(args.config).string()).c_str());
   std::fprintf(js, "  \"use_imu\": %s,\n", params.general.use_imu ? "true" : "false");
   std::fprintf(js, "  \"frames_total\": %d,\n", ds.frames_listed);
   std::fprintf(js, "  \"frames_given\": %d,\n", frames_seen);
@@ -396,8 +410,9 @@ int main(int argc, char** argv) {
     std::fprintf(js, "%s{\"t\": %.9f, \"reason\": %s}", i ? ", " : "", resets[i].first,
                  jsonEscape(resets[i].second).c_str());
   std::fprintf(js, "]},\n");
-  std::fprintf(js, "  \"imu\": {\"samples_given\": %d, \"rows_bad\": %d, \"non_monotonic\": %d, "
-                   "\"duplicates\": %d, \"samples_dropped_by_pipeline\": %d, \"extrinsic_source\": %s",
+  std::fprintf(js,
+               "  \"imu\": {\"samples_given\": %d, \"rows_bad\": %d, \"non_monotonic\": %d, "
+               "\"duplicates\": %d, \"samples_dropped_by_pipeline\": %d, \"extrinsic_source\": %s",
                imu_fed, ds.imu_rows_bad, ds.imu_non_monotonic, ds.imu_duplicates,
                have_last ? last.imu_samples_dropped : 0, jsonEscape(extrinsic_source).c_str());
   if (reader->hasTCamImu()) {
@@ -410,8 +425,9 @@ int main(int argc, char** argv) {
   }
   std::fprintf(js, "},\n");
   std::fprintf(js, "  \"image_size\": [%d, %d],\n", current.width, current.height);
-  std::fprintf(js, "  \"camera\": {\"fx\": %s, \"fy\": %s, \"cx\": %s, \"cy\": %s, "
-                   "\"radtan\": [%s, %s, %s, %s, %s]},\n",
+  std::fprintf(js,
+               "  \"camera\": {\"fx\": %s, \"fy\": %s, \"cx\": %s, \"cy\": %s, "
+               "\"radtan\": [%s, %s, %s, %s, %s]},\n",
                jnum(current.fx).c_str(), jnum(current.fy).c_str(), jnum(current.cx).c_str(),
                jnum(current.cy).c_str(), jnum(current.k1).c_str(), jnum(current.k2).c_str(),
                jnum(current.p1).c_str(), jnum(current.p2).c_str(), jnum(current.k3).c_str());
@@ -428,21 +444,24 @@ int main(int argc, char** argv) {
   stage("total", st_total, false);
   std::fprintf(js, "  },\n");
   std::fprintf(js, "  \"alert_rows\": %d,\n", alert_rows);
-  std::fprintf(js, "  \"final\": {\"state\": %d, \"scale_source\": %s, \"scale\": %s, "
-                   "\"scale_confidence\": %s, \"gravity_known\": %s, \"camera_height_m\": %s},\n",
-               have_last ? static_cast<int>(last.state) : -1,
-               jsonEscape(scaleSourceName(have_last ? last.scale_source : ScaleSource::kNone)).c_str(),
-               jnum(have_last ? last.scale : NAN).c_str(),
-               jnum(have_last ? last.scale_confidence : NAN).c_str(),
-               have_last && last.gravity_known ? "true" : "false",
-               jnum(have_last ? last.camera_height_m : NAN).c_str());
+  std::fprintf(
+      js,
+      "  \"final\": {\"state\": %d, \"scale_source\": %s, \"scale\": %s, "
+      "\"scale_confidence\": %s, \"gravity_known\": %s, \"camera_height_m\": %s},\n",
+      have_last ? static_cast<int>(last.state) : -1,
+      jsonEscape(scaleSourceName(have_last ? last.scale_source : ScaleSource::kNone)).c_str(),
+      jnum(have_last ? last.scale : NAN).c_str(),
+      jnum(have_last ? last.scale_confidence : NAN).c_str(),
+      have_last && last.gravity_known ? "true" : "false",
+      jnum(have_last ? last.camera_height_m : NAN).c_str());
   std::fprintf(js, "  \"read_error\": %s\n",
                reader->error().empty() ? "null" : jsonEscape(reader->error()).c_str());
   std::fprintf(js, "}\n");
   std::fclose(js);
 
   if (!reader->error().empty()) die(1, reader->error() + " (outputs written up to it)");
-  if (frames_processed == 0) die(1, "no frame could be processed (see " + (out / "summary.json").string() + ")");
+  if (frames_processed == 0)
+    die(1, "no frame could be processed (see " + (out / "summary.json").string() + ")");
   if (!args.quiet)
     std::fprintf(stderr, "process_dataset: %d/%d frames processed, %d tracked, %.1f fps -> %s\n",
                  frames_processed, ds.frames_listed, frames_tracked,

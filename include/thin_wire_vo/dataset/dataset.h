@@ -70,12 +70,12 @@ struct DatasetStats {
   int frame_rows_bad = 0;       // unreadable rows in the frame list
   int frames_non_monotonic = 0;
   int frames_duplicate = 0;
-  int imu_samples = 0;          // delivered
+  int imu_samples = 0;  // delivered
   int imu_rows_bad = 0;
   int imu_non_monotonic = 0;
   int imu_duplicates = 0;
   int camera_infos = 0;
-  int warnings = 0;             // all warnings, including the ones not passed on
+  int warnings = 0;  // all warnings, including the ones not passed on
 };
 
 class DatasetReader {
@@ -145,8 +145,8 @@ struct BagWriteOptions {
   std::string image_topic = "/cam0/image_raw";
   std::string camera_info_topic = "/cam0/camera_info";
   std::string imu_topic = "/imu0";
-  std::string frame_id;      // override of the image frame_id (empty: the reader's)
-  bool mono = true;          // publish mono8 even for colour sources
+  std::string frame_id;  // override of the image frame_id (empty: the reader's)
+  bool mono = true;      // publish mono8 even for colour sources
   std::function<void(int frames_done)> progress;
 };
 struct BagWriteResult {

@@ -1,10 +1,10 @@
 // Text parsers: IMU CSV column detection and units, EuRoC csv/yaml, camera_calibration YAML,
 // stamps in file names. Bad rows must be reported with their line number.
+#include "thin_wire_vo/dataset/parsers.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "thin_wire_vo/dataset/parsers.h"
 
 using namespace twv;
 
@@ -126,7 +126,8 @@ TEST(ImuCsv, MissingColumnsAndNoHeaderAreErrors) {
   std::vector<ImuSample> s;
   ParseReport rep;
   std::string err;
-  EXPECT_FALSE(parseImuCsv("timestamp,acc_x,acc_y,acc_z\n1,0,0,9.8\n", "x.csv", &s, &rep, nullptr, &err));
+  EXPECT_FALSE(
+      parseImuCsv("timestamp,acc_x,acc_y,acc_z\n1,0,0,9.8\n", "x.csv", &s, &rep, nullptr, &err));
   EXPECT_NE(err.find("gyro_x"), std::string::npos) << err;
   EXPECT_FALSE(parseImuCsv("1,2,3,4,5,6,7\n", "x.csv", &s, &rep, nullptr, &err));
   EXPECT_NE(err.find("no header"), std::string::npos) << err;
@@ -214,8 +215,8 @@ TEST(EurocYaml, BadFilesGiveErrors) {
   std::string err;
   EXPECT_FALSE(parseEurocSensorYaml("%YAML:1.0\nT_BS: {data: [1, 2, 3]}\n", &s, &err));
   EXPECT_NE(err.find("16"), std::string::npos) << err;
-  EXPECT_FALSE(parseEurocSensorYaml(
-      "T_BS: {data: [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]}\n", &s, &err));  // not a rotation
+  EXPECT_FALSE(parseEurocSensorYaml("T_BS: {data: [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]}\n", &s,
+                                    &err));  // not a rotation
   EXPECT_FALSE(parseEurocSensorYaml("intrinsics: [1, 1, 1]\nresolution: [10, 10]\n", &s, &err));
   EXPECT_FALSE(parseEurocSensorYaml(
       "intrinsics: [1, 1, 1, 1]\nresolution: [10, 10]\ndistortion_model: equidistant\n"
@@ -267,8 +268,8 @@ TEST(CameraYaml, KalibrAndErrors) {
       &c, &err));
   EXPECT_NE(err.find("skew"), std::string::npos) << err;
   EXPECT_FALSE(parseCameraCalibrationYaml(
-      "image_width: 10\nimage_height: 10\ncamera_matrix: {data: [0, 0, 5, 0, 1, 5, 0, 0, 1]}\n",
-      &c, &err));
+      "image_width: 10\nimage_height: 10\ncamera_matrix: {data: [0, 0, 5, 0, 1, 5, 0, 0, 1]}\n", &c,
+      &err));
   EXPECT_FALSE(parseCameraCalibrationYaml(
       "image_width: 10\nimage_height: 10\ncamera_matrix: {data: [9, 0, 5, 0, 9, 5, 0, 0, 1]}\n"
       "distortion_model: fisheye\ndistortion_coefficients: {data: [0.1, 0, 0, 0]}\n",

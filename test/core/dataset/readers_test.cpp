@@ -52,10 +52,11 @@ void makeEuroc(const std::string& root) {
             " 0.0, 0.0, 0.0, 1.0]\nrate_hz: 20\nresolution: [64, 48]\ncamera_model: pinhole\n"
             "intrinsics: [50.0, 51.0, 32.0, 24.0]\ndistortion_model: radial-tangential\n"
             "distortion_coefficients: [-0.2, 0.05, 0.001, 0.0002]\n");
-  writeFile(imu0 + "/sensor.yaml",
-            "%YAML:1.0\nsensor_type: imu\nT_BS:\n  cols: 4\n  rows: 4\n"
-            "  data: [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.05, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]\n"
-            "rate_hz: 200\n");
+  writeFile(
+      imu0 + "/sensor.yaml",
+      "%YAML:1.0\nsensor_type: imu\nT_BS:\n  cols: 4\n  rows: 4\n"
+      "  data: [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.05, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]\n"
+      "rate_hz: 200\n");
   std::string csv = "#timestamp [ns],filename\n";
   for (int k = 0; k < 6; ++k) {
     const std::string name = std::to_string(kT0 + k * kFrameDt) + ".png";
@@ -69,8 +70,9 @@ void makeEuroc(const std::string& root) {
     cv::imwrite(cam0 + "/data/" + name, testImage(64, 48, k));
   }
   writeFile(cam0 + "/data.csv", csv);
-  std::string imu = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
-                    "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
+  std::string imu =
+      "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+      "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
   for (int i = -4; i < 60; ++i)
     imu += std::to_string(kT0 + i * kImuDt) + ",0.01,0.02,0.03,9.8,0.1," + std::to_string(i) + "\n";
   writeFile(imu0 + "/data.csv", imu);
@@ -241,7 +243,8 @@ TEST(PhoneReader, NanosecondNamesAndMissingPieces) {
     cv::imwrite(d / (std::to_string(1583412345123456789LL + k * 33333333LL) + ".jpg"),
                 testImage(64, 48, k));
   writeFile(d / "calib.yaml",
-            "image_width: 64\nimage_height: 48\ncamera_matrix: {data: [50, 0, 32, 0, 50, 24, 0, 0, 1]}\n");
+            "image_width: 64\nimage_height: 48\ncamera_matrix: {data: [50, 0, 32, 0, 50, 24, 0, 0, "
+            "1]}\n");
   std::string err;
   EXPECT_EQ(detectInputKind(d.path(), &err), InputKind::kUnknown);
   EXPECT_NE(err.find("IMU"), std::string::npos) << err;
@@ -291,7 +294,8 @@ sensor_msgs::Image makeImage(const cv::Mat& gray, const std::string& enc, double
   }
   m.step = static_cast<uint32_t>(src.cols * src.elemSize() + 8);  // padded rows
   m.data.assign(size_t(m.step) * m.height, 0);
-  for (int r = 0; r < src.rows; ++r) std::memcpy(&m.data[r * m.step], src.ptr(r), src.cols * src.elemSize());
+  for (int r = 0; r < src.rows; ++r)
+    std::memcpy(&m.data[r * m.step], src.ptr(r), src.cols * src.elemSize());
   return m;
 }
 
@@ -508,7 +512,8 @@ TEST(RealData, EurocMicro) {
   T_BS << 0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975, 0.999557249008,
       0.0149672133247, 0.025715529948, -0.064676986768, -0.0257744366974, 0.00375618835797,
       0.999660727178, 0.00981073058949, 0, 0, 0, 1;
-  EXPECT_LT(((r->T_cam_imu().matrix() * T_BS) - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT(((r->T_cam_imu().matrix() * T_BS) - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(),
+            1e-6);
   const Collected c = readAll(r.get());
   EXPECT_EQ(c.images, 95);
   EXPECT_EQ(c.imu, 29120);

@@ -43,7 +43,8 @@ inline void writeFile(const std::string& path, const std::string& text) {
 inline cv::Mat testImage(int w, int h, int k) {
   cv::Mat m(h, w, CV_8UC1);
   for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) m.at<uint8_t>(y, x) = static_cast<uint8_t>((x * 7 + y * 3 + k * 20) & 0xff);
+    for (int x = 0; x < w; ++x)
+      m.at<uint8_t>(y, x) = static_cast<uint8_t>((x * 7 + y * 3 + k * 20) & 0xff);
   return m;
 }
 
