@@ -59,6 +59,8 @@ class GroundPlaneEstimator {
                                const std::vector<double>* weights = nullptr,
                                const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ());
   const GroundEstimate& current() const { return filtered_; }
+  void setParams(const GroundParams& p) { p_ = p; }
+  const GroundParams& params() const { return p_; }
   void reset();
   // The visual units (and odom positions) were multiplied by factor.
   void rescaleVisual(double factor);

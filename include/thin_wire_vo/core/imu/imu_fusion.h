@@ -1,0 +1,132 @@
+// The IMU stage as one object for the pipeline: buffer + initialisation + gyro prior + bias
+// tracking + gravity-aligned odom + metric scale (accelerometer, camera height) + ground.
+//
+// Per frame, in this order:
+//   fusion.addSample(s)                      for every IMU sample (any order, any time)
+//   fusion.rotationPrior(t_prev, t, &R)      before tracking: gyro R_prev_cur (camera frame);
+//                                            false -> track visual-only this frame
+//   fusion.update(t, T_vis_cam, ok, &pts)    after tracking: the VO pose in its own frame (first
+//                                            camera frame, arbitrary scale); optional 3D edge
+//                                            points in that frame for the ground plane
+//   fusion.state()                           gravity, R_odom_vis, scale (+ source, confidence),
+//                                            ground and camera height, counters, warning
+// Nothing here blocks or waits: without IMU samples every IMU output is simply unavailable and
+// the scale falls back to the camera height.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "thin_wire_vo/core/imu/ground_plane.h"
+#include "thin_wire_vo/core/imu/imu_buffer.h"
+#include "thin_wire_vo/core/imu/imu_init.h"
+#include "thin_wire_vo/core/imu/imu_params.h"
+#include "thin_wire_vo/core/imu/scale_estimator.h"
+#include "thin_wire_vo/core/pipeline/types.h"
+
+namespace twv {
+
+struct ImuFusionState {
+  double t_cam = 0.0;  // s, stamp of the last update
+  bool imu_active = false;       // samples cover the last frame interval
+  bool gravity_known = false;
+  bool gravity_from_still = false;
+  // Rotation from the VO frame (first camera frame) to the gravity-aligned odom (x forward =
+  // first camera heading, z up). Identity until gravity is known; fixed afterwards.
+  Eigen::Matrix3d R_odom_vis = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();
+  double gyro_bias_sigma_radps = 0.0;
+  ImuDeltaStatus last_delta = ImuDeltaStatus::kNoData;  // IMU coverage of the last frame interval
+
+  ScaleEstimate imu_scale;  // accelerometer cue
+  GroundEstimate ground;    // ground plane (visual units, in odom)
+  double scale_from_height = std::numeric_limits<double>::quiet_NaN();  // m per visual unit
+  double height_to_imu_ratio = std::numeric_limits<double>::quiet_NaN();  // scale_from_height / imu scale
+  bool scales_consistent = true;  // false if both cues exist and disagree
+
+  ScaleSource scale_source = ScaleSource::kNone;  // the scale in use
+  double scale = 1.0;                             // m per visual unit (held when no cue)
+  double scale_confidence = 0.0;
+  double camera_height_m = std::numeric_limits<double>::quiet_NaN();  // with the scale in use
+  double ground_height_m = std::numeric_limits<double>::quiet_NaN();  // odom z of the ground, m
+
+  ImuBufferStats buffer;
+  std::string warning;  // empty when all is well; one line otherwise
+};
+
+struct ImuFusionOptions {
+  bool use_imu = true;
+  double camera_height_m = 1.3;        // m, nominal height of the camera above the ground
+  double camera_height_sigma_m = 0.1;  // m, how well that height is known (person, posture)
+  bool track_bias_visual = true;       // refine the gyro bias from visual rotations
+  double no_imu_warning_s = 1.0;       // s of frames without IMU data before warning
+};
+
+class ImuFusion {
+ public:
+  ImuFusion(const ImuParams& imu, const GroundParams& ground, const ImuFusionOptions& opt);
+
+  // IMU pose in the camera frame (from EuRoC T_BS, tf, or ImuParams::T_cam_imu).
+  void setExtrinsic(const Eigen::Isometry3d& T_cam_imu);
+  const Eigen::Isometry3d& extrinsic() const { return T_cam_imu_; }
+
+  void addSample(const ImuSample& s);
+
+  // Gyro rotation between two camera stamps, R_cam(t_prev)_cam(t_cur), using the current bias.
+  // false when the IMU does not cover the interval (gap, not yet received, no data).
+  bool rotationPrior(double t_prev_cam, double t_cur_cam, Eigen::Matrix3d* R_prev_cur,
+                     ImuDeltaStatus* status = nullptr) const;
+
+  // After tracking a frame. T_vis_cam: camera pose in the VO frame; tracking_ok false when
+  // the pose is not usable (lost, re-initialising). points_vis: optional 3D edge points in
+  // the VO frame (visual units) for the ground plane, with optional weights.
+  const ImuFusionState& update(double t_cam, const Eigen::Isometry3d& T_vis_cam, bool tracking_ok,
+                               const std::vector<Eigen::Vector3d>* points_vis = nullptr,
+                               const std::vector<double>* weights = nullptr);
+
+  const ImuFusionState& state() const { return st_; }
+  const ImuBuffer& buffer() const { return buf_; }
+
+  // The VO re-initialised with a new frame/scale: keep gravity knowledge of the IMU, bias and
+  // scale history, but forget the trajectory (the next update starts a new VO frame; gravity
+  // alignment is redone for it).
+  void resetVisual();
+  // The VO rescaled its map/trajectory by factor (visual units multiplied by factor).
+  void rescaleVisual(double factor);
+  // Forget everything but the extrinsic.
+  void reset();
+
+  // Convenience: the fusion outputs of FrameResult (scale, gravity, IMU flags, heights).
+  void fill(FrameResult* out) const;
+
+ private:
+  bool alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam);
+  void chooseScale();
+  Eigen::Vector3d gyroBias() const;
+
+  ImuParams ip_;
+  GroundParams gp_;
+  ImuFusionOptions opt_;
+  Eigen::Isometry3d T_cam_imu_ = Eigen::Isometry3d::Identity();
+  ImuBuffer buf_;
+  ImuInitializer init_;
+  GyroBiasTracker bias_;
+  ScaleEstimator scale_;
+  GroundPlaneEstimator ground_;
+  ImuFusionState st_;
+  std::string config_warning_;
+
+  bool have_prev_ = false;
+  double t_prev_ = 0.0;
+  Eigen::Isometry3d T_vis_cam_prev_ = Eigen::Isometry3d::Identity();
+  bool prev_ok_ = false;
+  double t_first_frame_ = 0.0;
+  bool have_first_frame_ = false;
+  double last_still_update_imu_ = -1e300;
+  double t_last_imu_seen_cam_ = -1e300;
+  Eigen::Vector3d up_vis_guess_ = Eigen::Vector3d(0, -1, 0);  // without gravity: camera -y
+};
+
+}  // namespace twv

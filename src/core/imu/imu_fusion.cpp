@@ -1,0 +1,271 @@
+#include "thin_wire_vo/core/imu/imu_fusion.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "thin_wire_vo/core/common/lie.h"
+
+namespace twv {
+namespace {
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+// Without known gravity "up" is a guess (camera -y, then the last ground normal): allow this
+// much tilt of the ground relative to it.
+constexpr double kNoGravityMaxTiltDeg = 30.0;
+// A still-looking IMU window is not used for the bias while vision sees the camera turn.
+constexpr double kStillMaxVisualRateRadps = 0.02;
+
+}  // namespace
+
+ImuFusion::ImuFusion(const ImuParams& imu, const GroundParams& ground, const ImuFusionOptions& opt)
+    : ip_(imu), gp_(ground), opt_(opt), buf_(imu), init_(imu), bias_(imu), scale_(imu), ground_(ground) {
+  Eigen::Isometry3d T;
+  std::string err;
+  if (parsePose(ip_.T_cam_imu, &T, &err)) {
+    setExtrinsic(T);
+  } else {
+    config_warning_ = "imu/T_cam_imu ignored: " + err;
+  }
+}
+
+void ImuFusion::setExtrinsic(const Eigen::Isometry3d& T_cam_imu) {
+  T_cam_imu_ = T_cam_imu;
+  T_cam_imu_.linear() = Eigen::Quaterniond(T_cam_imu.linear()).normalized().toRotationMatrix();
+  scale_.setExtrinsic(T_cam_imu_);
+}
+
+void ImuFusion::addSample(const ImuSample& s) {
+  if (opt_.use_imu) buf_.insert(s);
+}
+
+Eigen::Vector3d ImuFusion::gyroBias() const {
+  if (bias_.initialised()) return bias_.bias();
+  return Eigen::Vector3d::Zero();
+}
+
+bool ImuFusion::rotationPrior(double t_prev, double t_cur, Eigen::Matrix3d* R_prev_cur,
+                              ImuDeltaStatus* status) const {
+  if (!opt_.use_imu) {
+    if (status) *status = ImuDeltaStatus::kNoData;
+    return false;
+  }
+  const ImuDelta d = buf_.integrate(t_prev, t_cur, gyroBias(), Eigen::Vector3d::Zero());
+  if (status) *status = d.status;
+  if (!d.valid() || d.gyro_saturated > 0) return false;
+  *R_prev_cur = d.rotationCam(T_cam_imu_.linear());
+  return true;
+}
+
+bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
+  const GravityInit& g = init_.result();
+  const double t_imu = buf_.toImuTime(t_cam);
+  // "up" at the frame time: propagate the init's up with the gyro (forwards or backwards).
+  Eigen::Vector3d up_imu;
+  if (t_imu >= g.t_imu) {
+    const ImuDelta d = buf_.integrateImuTime(g.t_imu, t_imu, gyroBias(), Eigen::Vector3d::Zero());
+    if (!d.valid()) return false;
+    up_imu = d.dR.transpose() * g.up_imu;
+  } else {
+    const ImuDelta d = buf_.integrateImuTime(t_imu, g.t_imu, gyroBias(), Eigen::Vector3d::Zero());
+    if (!d.valid()) return false;
+    up_imu = d.dR * g.up_imu;
+  }
+  const Eigen::Vector3d up_vis = R_vis_cam * T_cam_imu_.linear() * up_imu;
+  st_.R_odom_vis = gravityAlignedRotation(up_vis);
+  st_.gravity_known = true;
+  st_.gravity_from_still = g.from_still;
+  // The ground filter and the scale trajectory were in the unaligned frame.
+  ground_.reset();
+  scale_.breakTrajectory();
+  return true;
+}
+
+const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis_cam, bool ok,
+                                        const std::vector<Eigen::Vector3d>* points_vis,
+                                        const std::vector<double>* weights) {
+  st_.warning = config_warning_;
+  if (!std::isfinite(t) || !T_vis_cam.matrix().allFinite()) ok = false;
+  if (!std::isfinite(t) || (have_prev_ && t <= t_prev_)) {
+    st_.buffer = buf_.stats();
+    return st_;  // stale or duplicated frame: nothing to do
+  }
+  st_.t_cam = t;
+  if (!have_first_frame_) {
+    t_first_frame_ = t;
+    have_first_frame_ = true;
+  }
+
+  // IMU over the frame interval (bias-corrected gyro, zero accel bias: the scale estimator
+  // solves for it).
+  ImuDelta d;
+  const bool have_interval = have_prev_ && opt_.use_imu;
+  if (have_interval) d = buf_.integrate(t_prev_, t, gyroBias(), Eigen::Vector3d::Zero());
+  st_.last_delta = have_interval ? d.status : ImuDeltaStatus::kNoData;
+  st_.imu_active = have_interval && d.valid();
+  if (st_.imu_active) t_last_imu_seen_cam_ = t;
+  if (opt_.use_imu && t - std::max(t_first_frame_, t_last_imu_seen_cam_) > opt_.no_imu_warning_s) {
+    if (!st_.warning.empty()) st_.warning += "; ";
+    st_.warning += buf_.empty() ? "use_imu is set but no IMU samples arrive: running visual-only"
+                                : std::string("IMU data do not cover the frames (") + toString(st_.last_delta) +
+                                      "): running visual-only";
+  }
+
+  // Initialisation (bias, gravity) and bias tracking.
+  if (opt_.use_imu && !init_.initialised()) {
+    GravityInit g;
+    if (init_.update(buf_, &g)) {
+      bias_.init(g.gyro_bias, std::max(1e-5, g.gyro_bias_sigma_radps));
+      last_still_update_imu_ = g.t_imu;
+      if (have_interval) d = buf_.integrate(t_prev_, t, gyroBias(), Eigen::Vector3d::Zero());  // new bias
+    }
+  }
+  if (have_interval) bias_.propagate(t - t_prev_);
+  const Eigen::Matrix3d R_ci = T_cam_imu_.linear();
+  double visual_rate = 0.0;
+  if (ok && prev_ok_ && have_prev_) {
+    const Eigen::Matrix3d R_vis = T_vis_cam_prev_.linear().transpose() * T_vis_cam.linear();
+    visual_rate = rotationAngle(R_vis) / (t - t_prev_);
+    if (opt_.track_bias_visual && bias_.initialised() && d.valid())
+      bias_.updateVisual(d, R_ci.transpose() * R_vis * R_ci);
+  }
+  if (init_.initialised() && !buf_.empty() && visual_rate < kStillMaxVisualRateRadps) {
+    const double tn = std::min(buf_.toImuTime(t), buf_.newestImu());
+    ImuWindowStats w;
+    if (tn - last_still_update_imu_ >= ip_.still_window_s &&
+        imuWindowStats(buf_, tn - ip_.still_window_s, tn, ip_.still_block_s, &w) &&
+        isStill(w, ip_, ip_.still_window_s)) {
+      bias_.updateStill(w.mean_gyro, w.n);
+      last_still_update_imu_ = tn;
+    }
+  }
+
+  // Gravity alignment of this VO frame, then the metric scale.
+  if (init_.initialised() && !st_.gravity_known && ok) alignGravity(t, T_vis_cam.linear());
+  if (st_.gravity_known && ok) {
+    const Eigen::Vector3d p_odom = st_.R_odom_vis * T_vis_cam.translation();
+    const Eigen::Matrix3d R_odom_cam = st_.R_odom_vis * T_vis_cam.linear();
+    scale_.addFrame(t, p_odom, R_odom_cam, (prev_ok_ && have_interval) ? d : ImuDelta());
+  } else if (!ok) {
+    scale_.breakTrajectory();
+  }
+  st_.imu_scale = scale_.estimate();
+
+  // Ground plane.
+  if (points_vis && ok) {
+    GroundParams gp = gp_;
+    Eigen::Matrix3d R = st_.R_odom_vis;
+    Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+    if (!st_.gravity_known) {
+      R.setIdentity();
+      up = up_vis_guess_;
+      gp.max_tilt_deg = std::max(gp.max_tilt_deg, kNoGravityMaxTiltDeg);
+    }
+    ground_.setParams(gp);
+    std::vector<Eigen::Vector3d> pts;
+    pts.reserve(points_vis->size());
+    for (const auto& p : *points_vis) pts.push_back(R * p);
+    const Eigen::Vector3d cam = R * T_vis_cam.translation();
+    st_.ground = ground_.update(t, pts, cam, weights, up);
+    if (!st_.gravity_known && st_.ground.valid && st_.ground.inliers > 0 && st_.ground.confidence > 0.5)
+      up_vis_guess_ = st_.ground.normal_odom;  // better "up" for the next frame
+  } else {
+    st_.ground = ground_.current();
+  }
+  chooseScale();
+
+  st_.gyro_bias_radps = gyroBias();
+  st_.gyro_bias_sigma_radps = bias_.initialised() ? bias_.sigma() : 0.0;
+  st_.buffer = buf_.stats();
+  have_prev_ = true;
+  t_prev_ = t;
+  T_vis_cam_prev_ = T_vis_cam;
+  prev_ok_ = ok;
+  return st_;
+}
+
+void ImuFusion::chooseScale() {
+  const ScaleEstimate& is = st_.imu_scale;
+  const GroundEstimate& g = st_.ground;
+  st_.scale_from_height = g.valid && g.camera_height_vis > 0.0 ? opt_.camera_height_m / g.camera_height_vis : kNan;
+  const bool have_h = std::isfinite(st_.scale_from_height);
+  const double rel_h = opt_.camera_height_sigma_m / std::max(1e-3, opt_.camera_height_m);
+  const double conf_h = have_h ? g.confidence * std::min(1.0, 0.03 / std::max(1e-6, rel_h)) : 0.0;
+
+  st_.height_to_imu_ratio = kNan;
+  st_.scales_consistent = true;
+  if (is.valid && have_h) {
+    st_.height_to_imu_ratio = st_.scale_from_height / is.scale;
+    const double tol = std::max(0.05, 3.0 * std::sqrt(is.rel_sigma * is.rel_sigma + rel_h * rel_h +
+                                                      g.spread_rel * g.spread_rel));
+    st_.scales_consistent = std::abs(st_.height_to_imu_ratio - 1.0) <= tol;
+    if (!st_.scales_consistent && is.converged) {
+      if (!st_.warning.empty()) st_.warning += "; ";
+      char buf[160];
+      std::snprintf(buf, sizeof(buf),
+                    "camera-height scale is %.2fx the IMU scale: camera_height_m wrong or ground misdetected",
+                    st_.height_to_imu_ratio);
+      st_.warning += buf;
+    }
+  }
+  if (is.valid && is.confidence >= 0.3) {
+    st_.scale_source = ScaleSource::kImu;
+    st_.scale = is.scale;
+    st_.scale_confidence = is.confidence;
+  } else if (have_h && conf_h > 0.1) {
+    st_.scale_source = ScaleSource::kCameraHeight;
+    st_.scale = st_.scale_from_height;
+    st_.scale_confidence = conf_h;
+  } else {
+    st_.scale_source = ScaleSource::kNone;  // keep the last scale, no confidence
+    st_.scale_confidence = 0.0;
+  }
+  st_.camera_height_m = g.valid ? st_.scale * g.camera_height_vis : kNan;
+  st_.ground_height_m = g.valid ? st_.scale * g.ground_z_vis : kNan;
+}
+
+void ImuFusion::resetVisual() {
+  st_.gravity_known = false;
+  st_.R_odom_vis.setIdentity();
+  scale_.breakTrajectory();
+  ground_.reset();
+  have_prev_ = false;
+  prev_ok_ = false;
+  up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
+}
+
+void ImuFusion::rescaleVisual(double factor) {
+  if (!std::isfinite(factor) || factor <= 0.0) return;
+  scale_.rescaleVisual(factor);
+  ground_.rescaleVisual(factor);
+  st_.scale /= factor;
+  st_.imu_scale = scale_.estimate();
+  st_.ground = ground_.current();
+  T_vis_cam_prev_.translation() *= factor;
+  chooseScale();
+}
+
+void ImuFusion::reset() {
+  buf_.clear();
+  init_.reset();
+  bias_ = GyroBiasTracker(ip_);
+  scale_.reset();
+  ground_.reset();
+  st_ = ImuFusionState();
+  have_prev_ = prev_ok_ = have_first_frame_ = false;
+  last_still_update_imu_ = -1e300;
+  t_last_imu_seen_cam_ = -1e300;
+  up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
+}
+
+void ImuFusion::fill(FrameResult* out) const {
+  out->scale_source = st_.scale_source;
+  out->scale = st_.scale;
+  out->scale_confidence = st_.scale_confidence;
+  out->gravity_known = st_.gravity_known;
+  out->imu_active = st_.imu_active;
+  out->imu_samples_dropped = static_cast<int>(st_.buffer.dropped());
+  out->camera_height_m = st_.camera_height_m;
+  out->ground_height_m = st_.ground_height_m;
+}
+
+}  // namespace twv

@@ -1,0 +1,265 @@
+// ImuFusion end to end on a simulated walk: VO poses in the VO's own frame (first camera frame,
+// arbitrary scale), a noisy IMU, and 3D edge points of the floor and walls.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "synthetic_motion.h"
+#include "thin_wire_vo/core/imu/imu_fusion.h"
+
+namespace twv {
+namespace {
+
+using namespace testing_imu;
+
+constexpr double kScale = 2.7;     // m per visual unit
+constexpr double kHeight = 1.6;    // m, camera height in walking()
+
+struct Sim {
+  Motion motion;
+  Eigen::Isometry3d T_cam_imu = Eigen::Isometry3d::Identity();
+  double duration = 15.0;
+  double fps = 30.0;
+  ImuNoise noise;
+  bool with_imu = true;
+  bool with_points = true;
+  double gap_from = -1.0, gap_to = -1.0;  // s, IMU samples removed
+  double vis_pos_sigma_m = 0.001;
+  unsigned seed = 1;
+};
+
+struct Frame {
+  double t;
+  ImuFusionState st;
+  bool prior_ok;
+  double prior_err_deg;  // gyro prior vs true relative rotation
+  Eigen::Matrix3d R_w_vis;
+  Eigen::Isometry3d T_w_vis;  // true VO frame (metric)
+  Eigen::Isometry3d T_w_cam;  // true camera pose
+};
+
+Sim defaultSim() {
+  Sim s;
+  // Stand still 1.5 s, then start walking smoothly.
+  const Motion walk = walking(0.005, kHeight);
+  s.motion = [walk](double t) {
+    const double t0 = 1.5, T = 0.5;
+    const double tau = t < t0 ? 0.0 : (t - t0) - T * (1.0 - std::exp(-(t - t0) / T));
+    return walk(tau);
+  };
+  // Camera looking forward: optical z = IMU x, x = -IMU y, y = -IMU z; small misalignment.
+  Eigen::Matrix3d R_imu_cam;
+  R_imu_cam << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  s.T_cam_imu.linear() = (R_imu_cam * ypr(0.01, -0.02, 0.015)).transpose();
+  s.T_cam_imu.translation() = Eigen::Vector3d(0.02, 0.03, -0.01);
+  s.noise.gyro_sigma = 0.005;
+  s.noise.accel_sigma = 0.05;
+  s.noise.gyro_bias = Eigen::Vector3d(0.01, -0.02, 0.015);
+  s.noise.accel_bias = Eigen::Vector3d(0.08, -0.05, 0.1);
+  return s;
+}
+
+std::vector<Frame> run(const Sim& s, ImuFusion* f) {
+  f->setExtrinsic(s.T_cam_imu);
+  std::vector<ImuSample> imu;
+  if (s.with_imu) imu = simulateImu(s.motion, 0.0, s.duration + 0.2, 200.0, s.noise, s.seed);
+  std::mt19937 rng(s.seed + 7);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const Eigen::Isometry3d T_imu_cam = s.T_cam_imu.inverse();
+  auto T_w_cam = [&](double t) {
+    const Pose P = s.motion(t);
+    Eigen::Isometry3d T_w_imu = Eigen::Isometry3d::Identity();
+    T_w_imu.linear() = P.R_w_imu;
+    T_w_imu.translation() = P.p_w_imu;
+    return T_w_imu * T_imu_cam;
+  };
+  const double t_first = 0.1;
+  const Eigen::Isometry3d T_w_vis = T_w_cam(t_first);  // the VO frame = first camera frame
+  std::vector<Frame> out;
+  size_t next = 0;
+  double t_prev = -1.0;
+  for (int k = 0;; ++k) {
+    const double t = t_first + k / s.fps;
+    if (t > s.duration) break;
+    while (next < imu.size() && imu[next].t <= t + 0.006) {
+      if (!(imu[next].t > s.gap_from && imu[next].t < s.gap_to)) f->addSample(imu[next]);
+      ++next;
+    }
+    Frame fr;
+    fr.t = t;
+    fr.R_w_vis = T_w_vis.linear();
+    fr.T_w_vis = T_w_vis;
+    fr.T_w_cam = T_w_cam(t);
+    fr.prior_ok = false;
+    fr.prior_err_deg = 0.0;
+    if (t_prev > 0.0) {
+      Eigen::Matrix3d R;
+      fr.prior_ok = f->rotationPrior(t_prev, t, &R);
+      if (fr.prior_ok) {
+        const Eigen::Matrix3d R_true = T_w_cam(t_prev).linear().transpose() * T_w_cam(t).linear();
+        fr.prior_err_deg = rotationAngle(R_true.transpose() * R) * 180.0 / M_PI;
+      }
+    }
+    // VO pose: relative to the first camera, in visual units, with noise.
+    Eigen::Isometry3d T_vis_cam = T_w_vis.inverse() * T_w_cam(t);
+    T_vis_cam.translation() =
+        (T_vis_cam.translation() + s.vis_pos_sigma_m * Eigen::Vector3d(n01(rng), n01(rng), n01(rng))) / kScale;
+    T_vis_cam.linear() = T_vis_cam.linear() * expSO3(0.0017 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)));
+    // Edge points: floor ahead and walls, depth noise along the rays, in the VO frame.
+    std::vector<Eigen::Vector3d> pts;
+    if (s.with_points) {
+      const Eigen::Isometry3d Tc = T_w_cam(t);
+      const Eigen::Vector3d c = Tc.translation();
+      for (int i = 0; i < 1000; ++i) {
+        Eigen::Vector3d p;
+        if (i < 700) p = Eigen::Vector3d(c.x() + 1.0 + 7.0 * u(rng), -3.0 + 6.0 * u(rng), 0.0);
+        else p = Eigen::Vector3d(c.x() + 1.0 + 7.0 * u(rng), u(rng) < 0.5 ? -3.0 : 3.0, 3.0 * u(rng));
+        const Eigen::Vector3d noisy = c + (p - c) * (1.0 + 0.02 * n01(rng));
+        pts.push_back(T_w_vis.inverse() * noisy / kScale);
+      }
+    }
+    fr.st = f->update(t, T_vis_cam, true, s.with_points ? &pts : nullptr);
+    out.push_back(fr);
+    t_prev = t;
+  }
+  return out;
+}
+
+ImuFusionOptions options() {
+  ImuFusionOptions o;
+  o.camera_height_m = kHeight;  // the user's height is configured correctly
+  return o;
+}
+
+TEST(ImuFusion, WalkWithImu) {
+  const Sim s = defaultSim();
+  ImuFusion f(ImuParams(), GroundParams(), options());
+  const auto r = run(s, &f);
+  double t_gravity = -1, worst_scale_after = 0, worst_prior = 0;
+  for (const auto& fr : r) {
+    if (t_gravity < 0 && fr.st.gravity_known) t_gravity = fr.t;
+    if (fr.t > 0.2) {
+      EXPECT_TRUE(fr.prior_ok) << fr.t;
+      worst_prior = std::max(worst_prior, fr.prior_err_deg);
+    }
+    if (fr.t >= 1.5 + 5.0) {
+      EXPECT_EQ(fr.st.scale_source, ScaleSource::kImu) << fr.t;
+      worst_scale_after = std::max(worst_scale_after, std::abs(fr.st.imu_scale.scale / kScale - 1.0));
+    }
+  }
+  const ImuFusionState& st = r.back().st;
+  ASSERT_TRUE(st.gravity_known);
+  EXPECT_TRUE(st.gravity_from_still);
+  EXPECT_LT(t_gravity, 1.3);
+  // Gravity: odom z must be world up, and odom x the first camera's heading.
+  const Eigen::Vector3d up_vis_true = r.back().R_w_vis.transpose() * Eigen::Vector3d::UnitZ();
+  const double grav_err = angleDeg(st.R_odom_vis * up_vis_true, Eigen::Vector3d::UnitZ());
+  const Eigen::Vector3d fwd = st.R_odom_vis * Eigen::Vector3d::UnitZ();
+  const double ratio = st.height_to_imu_ratio;
+  std::printf("gravity error %.3f deg after %.2f s; worst gyro prior error %.4f deg; worst scale error "
+              "from 5 s of walking %.2f %%; final scale %.4f (conf %.2f); height/IMU ratio %.3f; camera height %.3f m; "
+              "ground z in odom %.3f m; bias err %.2e rad/s\n",
+              grav_err, t_gravity, worst_prior, 100 * worst_scale_after, st.scale, st.scale_confidence, ratio,
+              st.camera_height_m, st.ground_height_m, (st.gyro_bias_radps - s.noise.gyro_bias).norm());
+  EXPECT_LT(grav_err, 1.0);
+  EXPECT_NEAR(fwd.y(), 0.0, 1e-9);
+  EXPECT_LT(worst_prior, 0.1);
+  EXPECT_LT(worst_scale_after, 0.03);
+  EXPECT_TRUE(st.imu_scale.converged);
+  EXPECT_TRUE(st.scales_consistent);
+  EXPECT_NEAR(ratio, 1.0, 0.05);
+  // Camera height and ground height under the camera in metres with the IMU scale, against
+  // the truth expressed in this odom (whose gravity alignment is off by grav_err: over 15 m of
+  // walking that alone moves the ground by ~0.15 m in odom z).
+  const Eigen::Isometry3d& Tc = r.back().T_w_cam;
+  EXPECT_NEAR(st.camera_height_m, Tc.translation().z(), 0.05);
+  const Eigen::Vector3d ground_w(Tc.translation().x(), Tc.translation().y(), 0.0);
+  const double ground_z_true = (st.R_odom_vis * (r.back().T_w_vis.inverse() * ground_w)).z();
+  EXPECT_NEAR(st.ground_height_m, ground_z_true, 0.05);
+  EXPECT_LT((st.gyro_bias_radps - s.noise.gyro_bias).norm(), 3e-3);
+  EXPECT_TRUE(st.warning.empty()) << st.warning;
+  FrameResult fr;
+  f.fill(&fr);
+  EXPECT_EQ(fr.scale_source, ScaleSource::kImu);
+  EXPECT_TRUE(fr.gravity_known && fr.imu_active);
+  EXPECT_EQ(fr.imu_samples_dropped, 0);
+}
+
+// use_imu but no IMU at all: never blocks, warns, and the camera height gives the scale.
+TEST(ImuFusion, NoImuFallsBackToCameraHeight) {
+  Sim s = defaultSim();
+  s.with_imu = false;
+  ImuFusion f(ImuParams(), GroundParams(), options());
+  const auto r = run(s, &f);
+  double worst = 0.0;
+  for (const auto& fr : r) {
+    EXPECT_FALSE(fr.prior_ok);
+    EXPECT_FALSE(fr.st.gravity_known);
+    EXPECT_FALSE(fr.st.imu_active);
+    if (fr.t > 1.0) {
+      EXPECT_EQ(fr.st.scale_source, ScaleSource::kCameraHeight) << fr.t;
+      worst = std::max(worst, std::abs(fr.st.scale / kScale - 1.0));
+    }
+    if (fr.t > 1.2) {
+      EXPECT_FALSE(fr.st.warning.empty()) << fr.t;
+    }
+  }
+  std::printf("no IMU: worst camera-height scale error %.2f %%; warning: %s\n", 100 * worst,
+              r.back().st.warning.c_str());
+  EXPECT_LT(worst, 0.05);
+}
+
+// 0.5 s IMU gap while walking: the prior is refused across it, nothing crashes, and the
+// scale stays within 3 %.
+TEST(ImuFusion, ImuGap) {
+  Sim s = defaultSim();
+  s.gap_from = 8.0;
+  s.gap_to = 8.5;
+  ImuFusion f(ImuParams(), GroundParams(), options());
+  const auto r = run(s, &f);
+  int refused = 0;
+  for (const auto& fr : r) {
+    if (fr.t > 8.05 && fr.t < 8.45) {
+      EXPECT_FALSE(fr.prior_ok) << fr.t;
+      EXPECT_FALSE(fr.st.imu_active) << fr.t;
+    }
+    refused += !fr.prior_ok;
+    if (fr.t > 9.0) {
+      EXPECT_TRUE(fr.prior_ok) << fr.t;
+      EXPECT_LT(std::abs(fr.st.scale / kScale - 1.0), 0.03) << fr.t;
+    }
+  }
+  EXPECT_GE(refused, 15);
+}
+
+// The VO re-initialises (new frame, same scale): gravity is re-aligned at once from the IMU.
+TEST(ImuFusion, VisualResetRealigns) {
+  Sim s = defaultSim();
+  s.duration = 4.0;
+  ImuFusion f(ImuParams(), GroundParams(), options());
+  run(s, &f);
+  ASSERT_TRUE(f.state().gravity_known);
+  f.resetVisual();
+  EXPECT_FALSE(f.state().gravity_known);
+  // Next frame: a new VO frame equal to the current camera (identity pose).
+  Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  const ImuFusionState& st = f.update(4.01, I, true);
+  EXPECT_TRUE(st.gravity_known);
+  f.reset();
+  EXPECT_FALSE(f.state().gravity_known);
+  EXPECT_EQ(f.buffer().size(), 0u);
+}
+
+TEST(ImuFusion, BadExtrinsicParameterIsReported) {
+  ImuParams p;
+  p.T_cam_imu = "1 2 3";
+  ImuFusion f(p, GroundParams(), options());
+  const ImuFusionState& st = f.update(0.0, Eigen::Isometry3d::Identity(), true);
+  EXPECT_NE(st.warning.find("T_cam_imu"), std::string::npos);
+  EXPECT_TRUE(f.extrinsic().isApprox(Eigen::Isometry3d::Identity()));
+}
+
+}  // namespace
+}  // namespace twv
