@@ -230,15 +230,26 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
         const float gx = static_cast<float>(g[x + 1] - g[x - 1]);
         const float gy = static_cast<float>(gp[x] - gm[x]);
         const float n2 = gx * gx + gy * gy;
-        if (n2 < min_n2) continue;
+        // Flags end as 0: no point possible, 1: weak candidate not evaluated yet, 2: point.
+        if (n2 < min_n2) {
+          if (n2 < zc_weak2_) fl[x] = 0;
+          continue;
+        }
         Candidate c;
-        if (!evalPixel(x, y, gx, gy, n2, &c)) continue;
+        if (!evalPixel(x, y, gx, gy, n2, &c)) {
+          fl[x] = 0;
+          continue;
+        }
         const bool above = n2 >= th2;
         ++candidates;
         const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
         hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] += above ? 1 : kSubRows;
-        if (!above) continue;
+        if (!above) {
+          if (n2 < zc_weak2_) fl[x] = 0;
+          continue;
+        }
         c.strong = true;
+        fl[x] = 2;
         raw_.push_back(c);
       }
     }
@@ -252,14 +263,13 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
 // prefilter flagged the pixel and its gradient lies in [weak, threshold) (stronger ones
 // were decided by the scan). -1: none.
 int EdgeDetector::weakPointAt(int x, int y) {
-  // Every point's pixel is flagged: the dense flag map rules most pixels out before the
-  // (4x larger) index is touched.
-  if (!flags_[static_cast<size_t>(y) * flag_stride_ + x]) return -1;
+  // The dense flag map (see findZeroCrossings) answers most lookups before the 4x larger
+  // index is touched.
+  uint8_t& flag = flags_[static_cast<size_t>(y) * flag_stride_ + x];
+  if (flag == 0) return -1;
   const int pix = y * zc_width_ + x;
-  const int j = raw_index_[pix];
-  if (j != -1) return j >= 0 ? j : -1;  // a point, or -2: already rejected
-  touched_.push_back(pix);
-  raw_index_[pix] = -2;
+  if (flag == 2) return raw_index_[pix];
+  flag = 0;  // evaluated now; becomes 2 if accepted
   const int16_t* g = g0_.ptr<int16_t>(y);
   const float gx = static_cast<float>(g[x + 1] - g[x - 1]);
   const float gy = static_cast<float>(g0_.ptr<int16_t>(y + 1)[x] - g0_.ptr<int16_t>(y - 1)[x]);
@@ -273,6 +283,7 @@ int EdgeDetector::weakPointAt(int x, int y) {
   bwd_.push_back(-1);
   queued_.push_back(0);
   raw_index_[pix] = id;
+  flag = 2;
   return id;
 }
 
@@ -432,7 +443,6 @@ void EdgeDetector::link(int width) {
 void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
   const int n = static_cast<int>(raw_.size());
   chain_of_.assign(n, -1);
-  order_.clear();
   new_id_.assign(n, -1);
   out.points.clear();
   out.chains.clear();
@@ -506,7 +516,6 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
     p.filtered = true;
     out.points.push_back(p);
   }
-  for (int pix : touched_) out.index[pix] = -1;  // rejected pixels (-2) and weak points
   for (int i = 0; i < n; ++i) out.index[raw_[i].pix] = new_id_[i];  // -1 unless kept
   stats_.kept_points = kept;
   stats_.chains = static_cast<int>(out.chains.size());
@@ -621,14 +630,13 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   stats_.detect_ms = sw.ms();
 
   sw.restart();
-  // While linking, out.index holds raw ids (-2: pixel evaluated and rejected); it is
+  // While linking, out.index holds raw ids; it is
   // rewritten with output ids once the chains are built.
   raw_index_ = out.index.data();
   raw_height_ = h;
   for (size_t i = 0; i < raw_.size(); ++i) raw_index_[raw_[i].pix] = static_cast<int>(i);
   link(w);
   buildChainsAndFilter(out);
-  touched_.clear();
   raw_index_ = nullptr;
   stats_.weak_points = static_cast<int>(raw_.size()) - stats_.raw_points;
   updateController();

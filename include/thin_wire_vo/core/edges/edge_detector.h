@@ -3,9 +3,15 @@
 //
 // Output layout (EdgeMap): kept points first, grouped by chain — the points of chain c are
 // stored contiguously in link order, ids chains[c].first .. chains[c].first+num_points-1
-// (for a closed chain, the last one links back to the first). Filtered points follow
-// (filtered=true, chain=-1, prev=next=-1, not in EdgeMap::index). A kept point without
-// links is a chain of one point (only possible when min_chain_length <= 1).
+// (for a closed chain, the last one links back to the first). Filtered points follow: the
+// above-threshold points of chains removed by the small-component filter (filtered=true,
+// chain=-1, prev=next=-1, not in EdgeMap::index). A kept point without links is a chain
+// of one point (only possible when min_chain_length <= 1).
+//
+// Threshold: points above it are "strong"; with hysteresis_ratio < 1, weaker points down
+// to ratio x threshold are added where linking reaches them from a strong point, and a
+// chain is kept only if it holds a strong point. The controller holds the number of kept
+// points near target_points (scaled with image area).
 #pragma once
 
 #include <cstdint>
@@ -138,20 +144,16 @@ class EdgeDetector {
   // Per-frame constants of the zero-crossing test (fixed-point units).
   float zc_th2_ = 0.f, zc_weak2_ = 0.f, zc_slope_ratio_ = 0.f;
   int zc_stride_ = 0, zc_width_ = 0;
-  std::vector<int> touched_;     // pixels the linker evaluated lazily
   std::vector<int> work_;        // linker work list (raw ids)
   std::vector<uint8_t> queued_;  // per raw point: in the work list
-  std::vector<Candidate> raw_;   // points above threshold, raster order
-  int* raw_index_ = nullptr;     // = out.index while linking: raw id, -1, -2 rejected
+  std::vector<Candidate> raw_;   // strong points in raster order, then weak ones as reached
+  int* raw_index_ = nullptr;     // = out.index while linking: raw id where flags_ == 2
   int raw_height_ = 0;
   std::vector<int> fwd_, bwd_;    // link search results per raw point
   std::vector<int> next_, prev_;  // mutual links per raw point
-  std::vector<int> chain_of_;     // chain per raw point during traversal
-  std::vector<int> order_;        // raw ids in output order
+  std::vector<int> chain_of_;     // per raw point: visited by the chain walk
   std::vector<int> new_id_;       // raw id -> output id
   std::vector<uint32_t> hist_;    // gradient-norm histogram of candidates (log bins)
-  std::vector<float> theta_;      // per output point normal angle (labelling)
-  std::vector<uint8_t> partner_;  // per output point: has an opposite-polarity partner
 };
 
 }  // namespace twv
