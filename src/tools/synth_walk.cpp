@@ -2,10 +2,10 @@
 //   synth_walk --scene NAME|FILE.yaml --seed N --out DIR [--frames K] [--width W --height H]
 //              [--bag] [--euroc] [--threads T] [--no-sheet] [--quiet]
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -29,7 +29,8 @@ namespace {
 
 const char* kUsage =
     "usage: synth_walk --scene NAME|FILE.yaml [--seed N] --out DIR [--frames K]\n"
-    "                  [--width W --height H] [--bag] [--euroc] [--threads T] [--no-sheet] [--quiet]\n"
+    "                  [--width W --height H] [--bag] [--euroc] [--threads T] [--no-sheet] "
+    "[--quiet]\n"
     "Renders a synthetic walk of a chest-mounted camera + IMU with ground truth:\n"
     "  DIR/walk.bag (--bag), DIR/mav0/... EuRoC folder (--euroc); both if neither is given\n"
     "  DIR/groundtruth.tum, DIR/wires.yaml, DIR/wire_masks/<ns>.png, DIR/scene.yaml,\n"
@@ -46,7 +47,9 @@ long long parseInt(const std::string& opt, const std::string& v, long long lo, l
   errno = 0;
   const long long x = std::strtoll(v.c_str(), &end, 10);
   if (v.empty() || *end != '\0' || errno != 0) die(opt + " expects an integer, got '" + v + "'");
-  if (x < lo || x > hi) die(opt + " " + v + " is out of range (" + std::to_string(lo) + " .. " + std::to_string(hi) + ")");
+  if (x < lo || x > hi)
+    die(opt + " " + v + " is out of range (" + std::to_string(lo) + " .. " + std::to_string(hi) +
+        ")");
   return x;
 }
 
@@ -108,7 +111,8 @@ int main(int argc, char** argv) {
   // ------------------------------------------------------------------ configuration
   SceneConfig cfg;
   int file_frames = 0;
-  const bool is_file = scene.size() > 5 && (scene.substr(scene.size() - 5) == ".yaml" || scene.substr(scene.size() - 4) == ".yml");
+  const bool is_file = scene.size() > 5 && (scene.substr(scene.size() - 5) == ".yaml" ||
+                                            scene.substr(scene.size() - 4) == ".yml");
   if (isBuiltinScene(scene)) {
     cfg = builtinScene(scene, static_cast<int>(seed < 0 ? 0 : seed));
   } else if (is_file || fs::exists(scene)) {
@@ -229,7 +233,9 @@ int main(int argc, char** argv) {
         a.first_visible_dist = d;
       }
     }
-    if (sheet && sheet_n > 0 && (i * (sheet_n - 1)) / std::max(1, frames - 1) != ((i - 1) * (sheet_n - 1)) / std::max(1, frames - 1)) {
+    if (sheet && sheet_n > 0 &&
+        (i * (sheet_n - 1)) / std::max(1, frames - 1) !=
+            ((i - 1) * (sheet_n - 1)) / std::max(1, frames - 1)) {
       thumbs.push_back(f.image.clone());
       labels.push_back(fmt("t=%.1fs", f.t) + " #" + std::to_string(i));
     } else if (sheet && i == 0) {
@@ -251,27 +257,30 @@ int main(int argc, char** argv) {
     const cv::Mat s = contactSheet(thumbs, labels, 4);
     if (!cv::imwrite(out + "/contact_sheet.png", s)) die("cannot write contact sheet");
   }
-  const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
+  const double total_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
 
   // ------------------------------------------------------------------ summary
   std::ostringstream os;
-  os << "synth_walk: scene " << cfg.name << " (" << cfg.world.environment << ") seed " << cfg.seed << ": "
-     << frames << " frames " << cfg.camera.width << "x" << cfg.camera.height << " @" << cfg.camera.fps
-     << " Hz, " << fmt("%.1f", end_t) << " s, path " << fmt("%.1f", path_len) << " m (max "
-     << fmt("%.2f", vmax) << " m/s), camera " << fmt("%.2f", cfg.camera.height_m) << " m pitch "
-     << fmt("%.1f", cfg.camera.pitch_deg) << " deg, exposure " << fmt("%.1f", cfg.camera.exposure_ms)
-     << " ms; render " << fmt("%.1f", frames / std::max(render_s, 1e-9)) << " frames/s wall-clock, "
+  os << "synth_walk: scene " << cfg.name << " (" << cfg.world.environment << ") seed " << cfg.seed
+     << ": " << frames << " frames " << cfg.camera.width << "x" << cfg.camera.height << " @"
+     << cfg.camera.fps << " Hz, " << fmt("%.1f", end_t) << " s, path " << fmt("%.1f", path_len)
+     << " m (max " << fmt("%.2f", vmax) << " m/s), camera " << fmt("%.2f", cfg.camera.height_m)
+     << " m pitch " << fmt("%.1f", cfg.camera.pitch_deg) << " deg, exposure "
+     << fmt("%.1f", cfg.camera.exposure_ms) << " ms; render "
+     << fmt("%.1f", frames / std::max(render_s, 1e-9)) << " frames/s wall-clock, "
      << fmt("%.1f", frames / std::max(render_cpu_s, 1e-9)) << " frames per CPU-second (" << threads
-     << " thread" << (threads > 1 ? "s" : "") << "), total " << fmt("%.1f", total_s) << " s incl. output. Wires: "
-     << world->wires.size();
+     << " thread" << (threads > 1 ? "s" : "") << "), total " << fmt("%.1f", total_s)
+     << " s incl. output. Wires: " << world->wires.size();
   for (size_t w = 0; w < world->wires.size(); ++w) {
     const WireGroundTruth& g = world->wires[w].gt;
     os << (w == 0 ? ": " : "; ") << "#" << g.id << " " << g.level << (g.hazard ? " HAZARD" : "")
-       << " d=" << fmt("%.1f", g.diameter_m * 1000) << " mm " << (world->wires[w].albedo > 0.4f ? "light" : "dark")
-       << " contact " << (g.contact_time_s ? fmt("%.2f s", *g.contact_time_s) : std::string("none"));
+       << " d=" << fmt("%.1f", g.diameter_m * 1000) << " mm "
+       << (world->wires[w].albedo > 0.4f ? "light" : "dark") << " contact "
+       << (g.contact_time_s ? fmt("%.2f s", *g.contact_time_s) : std::string("none"));
     if (agg[w].frames_visible > 0)
-      os << " width " << fmt("%.2f", agg[w].wmin) << "-" << fmt("%.2f", agg[w].wmax) << " px, first seen at "
-         << fmt("%.1f", agg[w].first_visible_dist) << " m";
+      os << " width " << fmt("%.2f", agg[w].wmin) << "-" << fmt("%.2f", agg[w].wmax)
+         << " px, first seen at " << fmt("%.1f", agg[w].first_visible_dist) << " m";
     else
       os << " never visible";
   }

@@ -149,7 +149,8 @@ bool readWiresYaml(const std::string& path, std::vector<WireGroundTruth>* wires,
     }
     if (!cur) return fail("entry outside a list item at line " + std::to_string(lineno));
     const size_t colon = t.find(':');
-    if (colon == std::string::npos) return fail("expected 'key: value' at line " + std::to_string(lineno));
+    if (colon == std::string::npos)
+      return fail("expected 'key: value' at line " + std::to_string(lineno));
     const std::string key = trim(t.substr(0, colon));
     std::string value = trim(t.substr(colon + 1));
     const std::string where = " at line " + std::to_string(lineno);
@@ -169,9 +170,12 @@ bool readWiresYaml(const std::string& path, std::vector<WireGroundTruth>* wires,
       if (!parseDouble(value, &cur->diameter_m) || cur->diameter_m <= 0)
         return fail("bad diameter_m" + where);
     } else if (key == "hazard") {
-      if (value == "true") cur->hazard = true;
-      else if (value == "false") cur->hazard = false;
-      else return fail("bad hazard" + where);
+      if (value == "true")
+        cur->hazard = true;
+      else if (value == "false")
+        cur->hazard = false;
+      else
+        return fail("bad hazard" + where);
     } else if (key == "level") {
       if (value != "head" && value != "torso" && value != "overhead" && value != "low" &&
           value != "side")

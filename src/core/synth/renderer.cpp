@@ -37,7 +37,8 @@ inline float hitQuad(const Primitive& p, float cy, float sy, const Ray& r) {
   const float nx = -sy, ny = cy;  // quad normal (local y)
   const float denom = nx * r.dx + ny * r.dy;
   if (std::fabs(denom) < 1e-9f) return kInf;
-  const float qx = static_cast<float>(p.center.x()) - r.ox, qy = static_cast<float>(p.center.y()) - r.oy;
+  const float qx = static_cast<float>(p.center.x()) - r.ox,
+              qy = static_cast<float>(p.center.y()) - r.oy;
   const float t = (nx * qx + ny * qy) / denom;
   if (t <= kNear) return kInf;
   const float hx = r.ox + t * r.dx - static_cast<float>(p.center.x());
@@ -50,9 +51,11 @@ inline float hitQuad(const Primitive& p, float cy, float sy, const Ray& r) {
 }
 
 inline float hitCylinder(const Primitive& p, const Ray& r) {
-  const float ox = r.ox - static_cast<float>(p.center.x()), oy = r.oy - static_cast<float>(p.center.y());
+  const float ox = r.ox - static_cast<float>(p.center.x()),
+              oy = r.oy - static_cast<float>(p.center.y());
   const float rad = static_cast<float>(p.half.x());
-  const float z0 = static_cast<float>(p.center.z() - p.half.z()), z1 = static_cast<float>(p.center.z() + p.half.z());
+  const float z0 = static_cast<float>(p.center.z() - p.half.z()),
+              z1 = static_cast<float>(p.center.z() + p.half.z());
   float best = kInf;
   const float a = r.dx * r.dx + r.dy * r.dy;
   if (a > 1e-12f) {
@@ -76,10 +79,13 @@ inline float hitCylinder(const Primitive& p, const Ray& r) {
 }
 
 inline float hitBox(const Primitive& p, float cy, float sy, const Ray& r) {
-  const float qx = r.ox - static_cast<float>(p.center.x()), qy = r.oy - static_cast<float>(p.center.y());
-  const float lo[3] = {qx * cy + qy * sy, -qx * sy + qy * cy, r.oz - static_cast<float>(p.center.z())};
+  const float qx = r.ox - static_cast<float>(p.center.x()),
+              qy = r.oy - static_cast<float>(p.center.y());
+  const float lo[3] = {qx * cy + qy * sy, -qx * sy + qy * cy,
+                       r.oz - static_cast<float>(p.center.z())};
   const float ld[3] = {r.dx * cy + r.dy * sy, -r.dx * sy + r.dy * cy, r.dz};
-  const float h[3] = {static_cast<float>(p.half.x()), static_cast<float>(p.half.y()), static_cast<float>(p.half.z())};
+  const float h[3] = {static_cast<float>(p.half.x()), static_cast<float>(p.half.y()),
+                      static_cast<float>(p.half.z())};
   float tn = -kInf, tf = kInf;
   for (int k = 0; k < 3; ++k) {
     if (std::fabs(ld[k]) < 1e-12f) {
@@ -98,7 +104,8 @@ inline float hitBox(const Primitive& p, float cy, float sy, const Ray& r) {
 
 inline float hitEllipsoid(const Primitive& p, const Ray& r) {
   const float ix = 1.f / static_cast<float>(p.half.x()), iz = 1.f / static_cast<float>(p.half.z());
-  const float ox = (r.ox - static_cast<float>(p.center.x())) * ix, oy = (r.oy - static_cast<float>(p.center.y())) * ix;
+  const float ox = (r.ox - static_cast<float>(p.center.x())) * ix,
+              oy = (r.oy - static_cast<float>(p.center.y())) * ix;
   const float oz = (r.oz - static_cast<float>(p.center.z())) * iz;
   const float dx = r.dx * ix, dy = r.dy * ix, dz = r.dz * iz;
   const float a = dx * dx + dy * dy + dz * dz;
@@ -173,9 +180,9 @@ struct Renderer::Impl {
   double tab_x0 = 0, tab_step = 0.05;
   std::vector<float> tab_f, tab_inv, tab_arc;
   float sun_x, sun_y, sun_z;
-  std::vector<float> gauss;  // normal quantiles
+  std::vector<float> gauss;    // normal quantiles
   std::vector<float> lattice;  // 256 x 256 random lattice values for cheap value noise
-  std::vector<float> tone;   // gamma LUT
+  std::vector<float> tone;     // gamma LUT
   std::vector<double> step_t, step_f;
   double drift_phase = 0;
   uint32_t ground_seed = 0, sky_seed = 0;
@@ -197,7 +204,8 @@ struct Renderer::Impl {
     rcy.resize(H);
     for (int u = 0; u < W; ++u) rcx[u] = static_cast<float>((u - cam.cx) / cam.fx);
     for (int v = 0; v < H; ++v) rcy[v] = static_cast<float>((v - cam.cy) / cam.fy);
-    for (auto* b : {&dwx, &dwy, &dwz, &depth, &radiance, &blurred, &vig, &blur_depth, &cov_total, &cov_wire})
+    for (auto* b :
+         {&dwx, &dwy, &dwz, &depth, &radiance, &blurred, &vig, &blur_depth, &cov_total, &cov_wire})
       b->assign(N, 0.f);
     id.assign(N, kSky);
     const double vg = w.config.photo.vignetting;
@@ -225,17 +233,20 @@ struct Renderer::Impl {
       tab_inv[i] = static_cast<float>(1.0 / std::sqrt(1 + fp * fp));
       tab_arc[i] = static_cast<float>(w.traj.arcLength(x));
     }
-    const double el = w.config.photo.sun_elevation_deg * M_PI / 180, az = w.config.photo.sun_azimuth_deg * M_PI / 180;
+    const double el = w.config.photo.sun_elevation_deg * M_PI / 180,
+                 az = w.config.photo.sun_azimuth_deg * M_PI / 180;
     sun_x = static_cast<float>(std::cos(el) * std::cos(az));
     sun_y = static_cast<float>(std::cos(el) * std::sin(az));
     sun_z = static_cast<float>(std::sin(el));
     gauss.resize(4096);
     for (int i = 0; i < 4096; ++i) gauss[i] = static_cast<float>(normalQuantile((i + 0.5) / 4096));
     tone.resize(4097);
-    for (int i = 0; i <= 4096; ++i) tone[i] = static_cast<float>(255.0 * std::pow(i / 4096.0, 1 / 2.2));
+    for (int i = 0; i <= 4096; ++i)
+      tone[i] = static_cast<float>(255.0 * std::pow(i / 4096.0, 1 / 2.2));
     lattice.resize(65536);
     for (int i = 0; i < 65536; ++i)
-      lattice[i] = hashUnit(hash2(i & 255, i >> 8, static_cast<uint32_t>(w.config.seed) * 2654435761u + 11u));
+      lattice[i] = hashUnit(
+          hash2(i & 255, i >> 8, static_cast<uint32_t>(w.config.seed) * 2654435761u + 11u));
     buildShadowPolygons();
     shadow.create(H, W, CV_8UC1);
     Rng r(static_cast<uint64_t>(w.config.seed), 303);
@@ -263,7 +274,8 @@ struct Renderer::Impl {
     tx = tx * tx * (3.f - 2.f * tx);
     ty = ty * ty * (3.f - 2.f * ty);
     const int x0 = ix & 255, x1 = (ix + 1) & 255, y0 = (iy & 255) << 8, y1 = ((iy + 1) & 255) << 8;
-    const float a = lattice[y0 | x0], b = lattice[y0 | x1], c = lattice[y1 | x0], d = lattice[y1 | x1];
+    const float a = lattice[y0 | x0], b = lattice[y0 | x1], c = lattice[y1 | x0],
+                d = lattice[y1 | x1];
     return a + (b - a) * tx + (c - a) * ty + (a - b - c + d) * tx * ty;
   }
   // Multi-scale value noise, zero mean, roughly in [-0.5, 0.5]. Octaves whose wavelength is
@@ -277,7 +289,8 @@ struct Renderer::Impl {
       if (ratio < 1.f) break;
       const float fade = ratio > 2.f ? 1.f : ratio - 1.f;
       const float inv = 1.f / lambda;
-      sum += amp * fade * (tnoise(x * inv, y * inv, seed + 0x9e37u * static_cast<uint32_t>(o)) - 0.5f);
+      sum +=
+          amp * fade * (tnoise(x * inv, y * inv, seed + 0x9e37u * static_cast<uint32_t>(o)) - 0.5f);
       amp *= persistence;
       lambda *= 0.5f;
     }
@@ -299,7 +312,8 @@ struct Renderer::Impl {
       };
       if (p.shape == Shape::kQuad || p.shape == Shape::kBox) {
         for (int k = 0; k < 8; ++k)
-          local((k & 1 ? 1 : -1) * p.half.x(), (k & 2 ? 1 : -1) * p.half.y(), (k & 4 ? 1 : -1) * p.half.z());
+          local((k & 1 ? 1 : -1) * p.half.x(), (k & 2 ? 1 : -1) * p.half.y(),
+                (k & 4 ? 1 : -1) * p.half.z());
       } else {
         const int n = 16;
         for (int k = 0; k < n; ++k) {
@@ -319,7 +333,8 @@ struct Renderer::Impl {
       std::vector<cv::Point2f> g;
       for (const auto& q : pts) {
         const double z = std::max(q.z(), 0.0);
-        g.emplace_back(static_cast<float>(q.x() + z * off.x()), static_cast<float>(q.y() + z * off.y()));
+        g.emplace_back(static_cast<float>(q.x() + z * off.x()),
+                       static_cast<float>(q.y() + z * off.y()));
       }
       std::vector<cv::Point2f> hull;
       cv::convexHull(g, hull);
@@ -337,7 +352,8 @@ struct Renderer::Impl {
     const double zn = 0.3;
     for (const auto& poly : shadow_polys) {
       std::vector<Eigen::Vector3d> cam_pts;
-      for (const auto& g : poly) cam_pts.push_back(R_cw * Eigen::Vector3d(g.x(), g.y(), 0.0) + t_cw);
+      for (const auto& g : poly)
+        cam_pts.push_back(R_cw * Eigen::Vector3d(g.x(), g.y(), 0.0) + t_cw);
       // Clip against z >= zn (Sutherland-Hodgman, one plane).
       std::vector<Eigen::Vector3d> clipped;
       for (size_t k = 0; k < cam_pts.size(); ++k) {
@@ -411,7 +427,8 @@ struct Renderer::Impl {
       const float kerb = static_cast<float>(world.kerb_lateral_m);
       if (lat > kerb) {  // paving slabs
         const float sx = std::floor(along / slab), sy = std::floor((lat - kerb) / slab);
-        const float var = (hashUnit(hash2(static_cast<int>(sx), static_cast<int>(sy), gs)) - 0.5f) * 0.08f;
+        const float var =
+            (hashUnit(hash2(static_cast<int>(sx), static_cast<int>(sy), gs)) - 0.5f) * 0.08f;
         alb = 0.34f + var * (1.f - clamp01(fp / slab));
         const float joint = std::max(gridLineCoverage(along, slab, 0.008f, fp),
                                      gridLineCoverage(lat - kerb, slab, 0.008f, fp));
@@ -421,7 +438,8 @@ struct Renderer::Impl {
         const float kc = intervalCoverage(lat, kerb, kerb + 0.15f, fp);
         alb = alb * (1 - kc) + kc * (0.45f - 0.25f * gridLineCoverage(along, 1.0f, 0.01f, fp));
       } else {  // asphalt with gutter and lane markings
-        alb = 0.13f + 0.05f * tfbm(X, Y, gs + 3, 3.f, 2, fp) + 0.06f * tfbm(X, Y, gs + 4, 0.05f, 2, fp);
+        alb = 0.13f + 0.05f * tfbm(X, Y, gs + 3, 3.f, 2, fp) +
+              0.06f * tfbm(X, Y, gs + 4, 0.05f, 2, fp);
         const float gutter = intervalCoverage(lat, kerb - 0.35f, kerb, fp);
         alb = alb * (1 - gutter) + gutter * 0.2f;
         const float lane = intervalCoverage(lat, kerb - 3.56f, kerb - 3.44f, fp);
@@ -432,8 +450,12 @@ struct Renderer::Impl {
       const float ph = static_cast<float>(world.path_half_width_m);
       const float edge = tfbm(along, 0.f, gs + 5, 1.5f, 2, 0.01f) * 0.3f;
       const float on_path = 1.f - smooth01((std::fabs(lat) - ph - edge + 0.08f) / 0.16f);
-      const float gravel = on_path > 0.f ? 0.38f + 0.12f * tfbm(X, Y, gs + 6, 0.06f, 3, fp) + 0.04f * tfbm(X, Y, gs + 7, 2.f, 2, fp) : 0.f;
-      const float grass = on_path < 1.f ? 0.16f + 0.08f * tfbm(X, Y, gs + 8, 0.04f, 3, fp) + 0.06f * tfbm(X, Y, gs + 9, 4.f, 3, fp) : 0.f;
+      const float gravel = on_path > 0.f ? 0.38f + 0.12f * tfbm(X, Y, gs + 6, 0.06f, 3, fp) +
+                                               0.04f * tfbm(X, Y, gs + 7, 2.f, 2, fp)
+                                         : 0.f;
+      const float grass = on_path < 1.f ? 0.16f + 0.08f * tfbm(X, Y, gs + 8, 0.04f, 3, fp) +
+                                              0.06f * tfbm(X, Y, gs + 9, 4.f, 3, fp)
+                                        : 0.f;
       alb = on_path * gravel + (1 - on_path) * grass;
     } else if (env_kind == 2) {
       const float row = std::floor(along / cobble_h);
@@ -454,8 +476,10 @@ struct Renderer::Impl {
   float shadePrim(int pi, float X, float Y, float Z, float dx, float dy, float fp) const {
     const Primitive& p = world.prims[pi];
     const float cyw = prim_cy[pi], syw = prim_sy[pi];
-    const float lx = (X - static_cast<float>(p.center.x())) * cyw + (Y - static_cast<float>(p.center.y())) * syw;
-    const float ly = -(X - static_cast<float>(p.center.x())) * syw + (Y - static_cast<float>(p.center.y())) * cyw;
+    const float lx =
+        (X - static_cast<float>(p.center.x())) * cyw + (Y - static_cast<float>(p.center.y())) * syw;
+    const float ly = -(X - static_cast<float>(p.center.x())) * syw +
+                     (Y - static_cast<float>(p.center.y())) * cyw;
     const float lz = Z - static_cast<float>(p.center.z());
     float nx = 0, ny = 0, nz = 0;  // world normal
     float alb = p.albedo;
@@ -471,7 +495,8 @@ struct Renderer::Impl {
         }
         break;
       case Shape::kCylinder: {
-        const float rx = X - static_cast<float>(p.center.x()), ry = Y - static_cast<float>(p.center.y());
+        const float rx = X - static_cast<float>(p.center.x()),
+                    ry = Y - static_cast<float>(p.center.y());
         if (lz >= static_cast<float>(p.half.z()) - 1e-3f) {
           nz = 1;
         } else {
@@ -519,9 +544,11 @@ struct Renderer::Impl {
           const float row = std::floor(v / bh);
           const float shift = (static_cast<int>(row) & 1) ? 0.5f * bw : 0.f;
           const float col = std::floor((u + shift) / bw);
-          const float var = hashUnit(hash2(static_cast<int>(col), static_cast<int>(row), ts)) - 0.5f;
+          const float var =
+              hashUnit(hash2(static_cast<int>(col), static_cast<int>(row), ts)) - 0.5f;
           alb = alb * (1.f + 0.35f * var * (1.f - clamp01(fp / bh)));
-          const float mortar = std::max(gridLineCoverage(v, bh, 0.01f, fp), gridLineCoverage(u + shift, bw, 0.01f, fp));
+          const float mortar = std::max(gridLineCoverage(v, bh, 0.01f, fp),
+                                        gridLineCoverage(u + shift, bw, 0.01f, fp));
           alb = alb * (1 - mortar) + mortar * 0.5f;
         } else {
           alb = alb * (1.f + 0.25f * tfbm(u, v, ts, 4.f, 3, fp));
@@ -537,13 +564,16 @@ struct Renderer::Impl {
           const float vf = v - fl * p.floor_h;
           const float uc = u - p.win_pitch * std::floor(u / p.win_pitch) - 0.5f * p.win_pitch;
           const float hw = 0.5f * p.win_w;
-          const float outer = intervalCoverage(uc, -hw - 0.06f, hw + 0.06f, fp) *
-                              intervalCoverage(vf, p.win_sill - 0.06f, p.win_sill + p.win_h + 0.06f, fp);
+          const float outer =
+              intervalCoverage(uc, -hw - 0.06f, hw + 0.06f, fp) *
+              intervalCoverage(vf, p.win_sill - 0.06f, p.win_sill + p.win_h + 0.06f, fp);
           if (outer > 0.f) {
-            const float inner = intervalCoverage(uc, -hw, hw, fp) * intervalCoverage(vf, p.win_sill, p.win_sill + p.win_h, fp);
+            const float inner = intervalCoverage(uc, -hw, hw, fp) *
+                                intervalCoverage(vf, p.win_sill, p.win_sill + p.win_h, fp);
             const int wi = static_cast<int>(std::floor(u / p.win_pitch));
             const float lit = hashUnit(hash2(wi, static_cast<int>(fl), ts + 17));
-            const float glass = 0.06f + 0.25f * lit * lit + 0.08f * clamp01((vf - p.win_sill) / p.win_h);
+            const float glass =
+                0.06f + 0.25f * lit * lit + 0.08f * clamp01((vf - p.win_sill) / p.win_h);
             const float frame = 0.55f;
             alb = alb * (1 - outer) + (outer - inner) * frame + inner * glass;
             const float on = hashUnit(hash2(wi, static_cast<int>(fl), ts + 29));
@@ -593,7 +623,8 @@ struct Renderer::Impl {
     const double c = std::cos(p.yaw), s = std::sin(p.yaw);
     Eigen::Vector3d corners[8];
     for (int k = 0; k < 8; ++k) {
-      const double lx = (k & 1 ? 1 : -1) * p.half.x(), ly = (k & 2 ? 1 : -1) * std::max(p.half.y(), 0.0);
+      const double lx = (k & 1 ? 1 : -1) * p.half.x(),
+                   ly = (k & 2 ? 1 : -1) * std::max(p.half.y(), 0.0);
       const double lz = (k & 4 ? 1 : -1) * p.half.z();
       const Eigen::Vector3d pw = p.center + Eigen::Vector3d(c * lx - s * ly, s * lx + c * ly, lz);
       corners[k] = R_cw * pw + t_cw;
@@ -680,10 +711,18 @@ struct Renderer::Impl {
             const Ray r{cx_w, cy_w, cz_w, dwx[i], dwy[i], dwz[i]};
             float t;
             switch (p.shape) {
-              case Shape::kQuad: t = hitQuad(p, cyw, syw, r); break;
-              case Shape::kCylinder: t = hitCylinder(p, r); break;
-              case Shape::kBox: t = hitBox(p, cyw, syw, r); break;
-              default: t = hitEllipsoid(p, r); break;
+              case Shape::kQuad:
+                t = hitQuad(p, cyw, syw, r);
+                break;
+              case Shape::kCylinder:
+                t = hitCylinder(p, r);
+                break;
+              case Shape::kBox:
+                t = hitBox(p, cyw, syw, r);
+                break;
+              default:
+                t = hitEllipsoid(p, r);
+                break;
             }
             if (t < depth[i]) {
               depth[i] = t;
@@ -809,7 +848,8 @@ struct Renderer::Impl {
       return;
     }
     const CameraState sa = world.traj.state(st.t - 0.5 * e), sb = world.traj.state(st.t + 0.5 * e);
-    const Eigen::Matrix3f Ra = sa.R_world_cam.transpose().cast<float>(), Rb = sb.R_world_cam.transpose().cast<float>();
+    const Eigen::Matrix3f Ra = sa.R_world_cam.transpose().cast<float>(),
+                          Rb = sb.R_world_cam.transpose().cast<float>();
     const Eigen::Vector3f ca = sa.p_world_cam.cast<float>(), cb = sb.p_world_cam.cast<float>();
     const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy);
     const float ccx = static_cast<float>(cam.cx), ccy = static_cast<float>(cam.cy);
@@ -847,11 +887,13 @@ struct Renderer::Impl {
             float x = u + s * mx, y = v + s * my;
             x = std::min(std::max(x, 0.f), static_cast<float>(W - 1));
             y = std::min(std::max(y, 0.f), static_cast<float>(H - 1));
-            const int x0 = std::min(static_cast<int>(x), W - 2), y0 = std::min(static_cast<int>(y), H - 2);
+            const int x0 = std::min(static_cast<int>(x), W - 2),
+                      y0 = std::min(static_cast<int>(y), H - 2);
             const float ax = x - x0, ay = y - y0;
             const float* r0 = &radiance[y0 * W + x0];
             const float* r1 = r0 + W;
-            acc += (r0[0] * (1 - ax) + r0[1] * ax) * (1 - ay) + (r1[0] * (1 - ax) + r1[1] * ax) * ay;
+            acc +=
+                (r0[0] * (1 - ax) + r0[1] * ax) * (1 - ay) + (r1[0] * (1 - ax) + r1[1] * ax) * ay;
           }
           blurred[i] = acc / n;
         }
@@ -861,7 +903,8 @@ struct Renderer::Impl {
 
   double exposureFactor(double t) const {
     const PhotoSpec& p = world.config.photo;
-    double k = p.brightness * (1.0 + p.drift * std::sin(2 * M_PI * t / p.drift_period_s + drift_phase));
+    double k =
+        p.brightness * (1.0 + p.drift * std::sin(2 * M_PI * t / p.drift_period_s + drift_phase));
     for (size_t j = 0; j < step_t.size(); ++j)
       k *= 1.0 + (step_f[j] - 1.0) * smooth01(static_cast<float>((t - step_t[j]) / 0.15));
     return k;

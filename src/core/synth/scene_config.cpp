@@ -1,10 +1,11 @@
 // Built-in scenes (each randomised by the seed within its description) and validation.
+#include "thin_wire_vo/core/synth/scene_config.h"
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
 #include "thin_wire_vo/core/synth/rng.h"
-#include "thin_wire_vo/core/synth/scene_config.h"
 
 namespace twv::synth {
 namespace {
@@ -57,17 +58,23 @@ double walkedBy(const SceneConfig& c, double t) {
   return w.speed_mps * (0.5 * w.accel_s + (t - w.still_s - w.accel_s));
 }
 
-double diameter(Rng& r) { return r.chance(0.75) ? r.uniform(0.001, 0.005) : r.uniform(0.008, 0.015); }
+double diameter(Rng& r) {
+  return r.chance(0.75) ? r.uniform(0.001, 0.005) : r.uniform(0.008, 0.015);
+}
 double albedo(Rng& r) { return r.chance(0.65) ? r.uniform(0.04, 0.15) : r.uniform(0.55, 0.85); }
 
 WireSpec crossingWire(Rng& r, const std::string& level, double along) {
   WireSpec s;
   s.level = level;
   s.along_m = along;
-  if (level == "head") s.height_m = r.uniform(1.55, 2.05);
-  else if (level == "torso") s.height_m = r.uniform(0.95, 1.45);
-  else if (level == "overhead") s.height_m = r.uniform(3.0, 6.0);
-  else s.height_m = r.uniform(0.3, 0.75);  // low
+  if (level == "head")
+    s.height_m = r.uniform(1.55, 2.05);
+  else if (level == "torso")
+    s.height_m = r.uniform(0.95, 1.45);
+  else if (level == "overhead")
+    s.height_m = r.uniform(3.0, 6.0);
+  else
+    s.height_m = r.uniform(0.3, 0.75);  // low
   s.diameter_m = diameter(r);
   s.sag_m = r.uniform(0.05, 0.5);
   s.angle_deg = r.uniform(65.0, 115.0);
@@ -184,7 +191,8 @@ SceneConfig builtinScene(const std::string& name, int seed) {
       c.wires.push_back(s);
     }
     for (int k = 0, n = r.uniformInt(1, 2); k < n; ++k) {
-      WireSpec s = crossingWire(r, "overhead", r.uniform(4.0, walkedBy(c, c.walk.duration_s) + 15.0));
+      WireSpec s =
+          crossingWire(r, "overhead", r.uniform(4.0, walkedBy(c, c.walk.duration_s) + 15.0));
       s.left_anchor = s.right_anchor = "facade";
       c.wires.push_back(s);
     }
@@ -199,7 +207,10 @@ SceneConfig builtinScene(const std::string& name, int seed) {
     }
     overheadCrossing(r.uniform(8.0, D + 10.0));
   } else if (name == "no_wires") {
-    if (r.chance(0.5)) street(); else park();
+    if (r.chance(0.5))
+      street();
+    else
+      park();
     c.world.overhead_lines = 0;
     c.walk.duration_s = r.uniform(20.0, 26.0);
   } else if (name == "dim_evening") {
@@ -217,7 +228,10 @@ SceneConfig builtinScene(const std::string& name, int seed) {
     s.left_anchor = r.chance(0.5) ? "facade" : "pole";
     c.wires.push_back(s);
   } else if (name == "fast_walk") {
-    if (r.chance(0.5)) street(); else park();
+    if (r.chance(0.5))
+      street();
+    else
+      park();
     c.walk.duration_s = r.uniform(20.0, 24.0);
     c.walk.speed_mps = r.uniform(1.6, 1.8);
     c.walk.step_hz = r.uniform(2.1, 2.4);
@@ -278,7 +292,8 @@ struct RangeCheck {
     r << lo << " .. " << hi;
     check(v >= lo && v <= hi, name, v, r.str());
   }
-  void oneOf(const std::string& name, const std::string& v, std::initializer_list<const char*> opts) {
+  void oneOf(const std::string& name, const std::string& v,
+             std::initializer_list<const char*> opts) {
     if (!ok) return;
     std::string list;
     for (const char* o : opts) {
@@ -365,8 +380,11 @@ std::string validateConfig(const SceneConfig& c) {
     r.in(pre + "along_m", s.along_m, 0, 5000);
     r.in(pre + "height_m", s.height_m, 0.1, 30);
     if (s.level == "head") r.in(pre + "height_m", s.height_m, 1.5, 2.1);
-    if (s.level == "torso") r.check(s.height_m >= 0.9 && s.height_m < 1.5, pre + "height_m", s.height_m, "0.9 .. <1.5 for torso");
-    if (s.level == "overhead") r.check(s.height_m > 2.3, pre + "height_m", s.height_m, "> 2.3 for overhead");
+    if (s.level == "torso")
+      r.check(s.height_m >= 0.9 && s.height_m < 1.5, pre + "height_m", s.height_m,
+              "0.9 .. <1.5 for torso");
+    if (s.level == "overhead")
+      r.check(s.height_m > 2.3, pre + "height_m", s.height_m, "> 2.3 for overhead");
     if (s.level == "low") r.check(s.height_m < 0.9, pre + "height_m", s.height_m, "< 0.9 for low");
     if (s.level == "side") r.in(pre + "height_m", s.height_m, 0.1, 2.3);
     r.in(pre + "diameter_m", s.diameter_m, 0.0002, 0.05);

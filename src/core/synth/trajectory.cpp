@@ -29,9 +29,15 @@ Jet atan(Jet a) {
   return {std::atan(a.v), q * a.d, q * a.dd - 2.0 * a.v * q * q * a.d * a.d};
 }
 
-Eigen::Matrix3d rotX(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix(); }
-Eigen::Matrix3d rotY(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
-Eigen::Matrix3d rotZ(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+Eigen::Matrix3d rotX(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix();
+}
+Eigen::Matrix3d rotY(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
+}
+Eigen::Matrix3d rotZ(double a) {
+  return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
 
 // Camera optical axes expressed in the body frame (x fwd, y left, z up).
 Eigen::Matrix3d R_body_cam() {
@@ -106,8 +112,8 @@ double WalkTrajectory::project(const Eigen::Vector2d& p, double* lateral_m) cons
   double x = p.x();
   for (int it = 0; it < 20; ++it) {
     const double f = pathY(x), fp = pathSlope(x);
-    const double fpp = -a1_ * k1_ * k1_ * std::sin(k1_ * x + ph1_) -
-                       a2_ * k2_ * k2_ * std::sin(k2_ * x + ph2_);
+    const double fpp =
+        -a1_ * k1_ * k1_ * std::sin(k1_ * x + ph1_) - a2_ * k2_ * k2_ * std::sin(k2_ * x + ph2_);
     const double g = (x - p.x()) + (f - p.y()) * fp;
     const double dg = 1 + fp * fp + (f - p.y()) * fpp;
     const double step = g / (dg > 0.2 ? dg : 0.2);
@@ -167,8 +173,8 @@ CameraState WalkTrajectory::state(double t) const {
   const Jet z = w.bob_m * (e * sin(step * T + ph)) + cfg_.camera.height_m;
   const double deg = M_PI / 180.0;
   const Jet yaw = atan(fslope) + (w.yaw_osc_deg * deg) * (e * sin(stride * T + (ph + 0.3)));
-  const Jet pitch = (w.pitch_osc_deg * deg) * (e * sin(step * T + (ph + 1.1))) +
-                    cfg_.camera.pitch_deg * deg;
+  const Jet pitch =
+      (w.pitch_osc_deg * deg) * (e * sin(step * T + (ph + 1.1))) + cfg_.camera.pitch_deg * deg;
   const Jet roll = (w.roll_osc_deg * deg) * (e * sin(stride * T + (ph + 2.0)));
 
   CameraState st;
@@ -179,9 +185,9 @@ CameraState WalkTrajectory::state(double t) const {
   st.p_world_cam = {x.v, y.v, z.v};
   st.v_world = {x.d, y.d, z.d};
   st.a_world = {x.dd, y.dd, z.dd};
-  const Eigen::Vector3d w_body = Rx.transpose() * Ry.transpose() * Eigen::Vector3d::UnitZ() * yaw.d +
-                                 Rx.transpose() * Eigen::Vector3d::UnitY() * pitch.d +
-                                 Eigen::Vector3d::UnitX() * roll.d;
+  const Eigen::Vector3d w_body =
+      Rx.transpose() * Ry.transpose() * Eigen::Vector3d::UnitZ() * yaw.d +
+      Rx.transpose() * Eigen::Vector3d::UnitY() * pitch.d + Eigen::Vector3d::UnitX() * roll.d;
   st.w_cam = R_body_cam().transpose() * w_body;
   return st;
 }

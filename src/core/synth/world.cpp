@@ -23,18 +23,21 @@ struct Builder {
     double a0, a1, lateral, height;
   };
   std::vector<Block> left_blocks, right_blocks;
-  double kerb = -1.8;        // lateral of the kerb (street), m
-  double path_half = 1.3;    // park path half width, m
+  double kerb = -1.8;              // lateral of the kerb (street), m
+  double path_half = 1.3;          // park path half width, m
   std::vector<double> pole_along;  // poles of the street/park row
   double pole_lateral = 0;
 
-  Builder(World& world) : w(world), rng(static_cast<uint64_t>(world.config.seed), 7), traj(world.traj) {}
+  Builder(World& world)
+      : w(world), rng(static_cast<uint64_t>(world.config.seed), 7), traj(world.traj) {}
 
   Eigen::Vector2d at(double along, double lateral) const {
     const double x = traj.xAtArcLength(along);
     return traj.pathPoint(x) + lateral * traj.pathNormal(x);
   }
-  Eigen::Vector2d tangentAt(double along) const { return traj.pathTangent(traj.xAtArcLength(along)); }
+  Eigen::Vector2d tangentAt(double along) const {
+    return traj.pathTangent(traj.xAtArcLength(along));
+  }
   double yawAt(double along) const {
     const Eigen::Vector2d t = tangentAt(along);
     return std::atan2(t.y(), t.x());
@@ -130,7 +133,8 @@ struct Builder {
   void addTree(const Eigen::Vector2d& xy, double lateral_abs, bool near_path) {
     const double r = rng.uniform(0.1, 0.22);
     const double trunk_h = rng.uniform(2.4, 3.4);
-    addCylinder(xy, r, 0.0, trunk_h + 0.5, Material::kTrunk, static_cast<float>(rng.uniform(0.15, 0.3)));
+    addCylinder(xy, r, 0.0, trunk_h + 0.5, Material::kTrunk,
+                static_cast<float>(rng.uniform(0.15, 0.3)));
     const int blobs = rng.uniformInt(1, 3);
     for (int b = 0; b < blobs; ++b) {
       double fr = rng.uniform(1.1, 2.2);
@@ -176,10 +180,11 @@ struct Builder {
         const double yaw = yawAt(a);
         const Eigen::Vector2d c = at(a, kerb - 1.05);
         const float alb = static_cast<float>(rng.uniform(0.05, 0.7));
-        addBox(c, yaw, rng.uniform(1.9, 2.3), 0.88, 0.18, rng.uniform(0.85, 1.0), Material::kCarBody, alb);
+        addBox(c, yaw, rng.uniform(1.9, 2.3), 0.88, 0.18, rng.uniform(0.85, 1.0),
+               Material::kCarBody, alb);
         const double z1 = w.prims.back().center.z() + w.prims.back().half.z();
-        addBox(at(a - 0.2, kerb - 1.05), yaw, rng.uniform(1.0, 1.4), 0.78, z1, z1 + rng.uniform(0.4, 0.55),
-               Material::kGlass, 0.1f);
+        addBox(at(a - 0.2, kerb - 1.05), yaw, rng.uniform(1.0, 1.4), 0.78, z1,
+               z1 + rng.uniform(0.4, 0.55), Material::kGlass, 0.1f);
         a += 4.5;
       }
       // Bins and bollards by the facades.
@@ -229,7 +234,8 @@ struct Builder {
         const Eigen::Vector2d c = at(a, side * (path_half + 0.55));
         const float alb = static_cast<float>(rng.uniform(0.2, 0.5));
         addBox(c, yaw, 0.9, 0.25, 0.4, 0.48, Material::kConcrete, alb);  // seat
-        addBox(at(a, side * (path_half + 0.78)), yaw, 0.9, 0.04, 0.5, 0.9, Material::kConcrete, alb);
+        addBox(at(a, side * (path_half + 0.78)), yaw, 0.9, 0.04, 0.5, 0.9, Material::kConcrete,
+               alb);
       }
     }
     // Distant buildings and tree line: texture-poor background.
@@ -239,8 +245,10 @@ struct Builder {
 
   void furnishAlley(const std::vector<double>& left_cover, const std::vector<double>& right_cover) {
     const WorldSpec& ws = w.config.world;
-    addFacadeRow(along_min, along_max, ws.facade_left_m, 0.0, 0.08, 7, 15, &left_blocks, left_cover);
-    addFacadeRow(along_min, along_max, -ws.facade_right_m, 0.0, 0.08, 7, 15, &right_blocks, right_cover);
+    addFacadeRow(along_min, along_max, ws.facade_left_m, 0.0, 0.08, 7, 15, &left_blocks,
+                 left_cover);
+    addFacadeRow(along_min, along_max, -ws.facade_right_m, 0.0, 0.08, 7, 15, &right_blocks,
+                 right_cover);
     // Far building closing the view.
     {
       const double a = along_max + 5;
@@ -355,14 +363,16 @@ struct Builder {
       const Eigen::Vector2d c = end.head<2>() + 0.18 * out;
       addCylinder(c, 0.18, 0.0, std::max(end.z() + 0.6, 2.6), Material::kTrunk, 0.22f);
       const double fr = 1.6;
-      addEllipsoid({c.x(), c.y(), std::max(end.z() + 0.6, 2.6) + 1.2}, fr, 1.3, Material::kFoliage, 0.2f);
+      addEllipsoid({c.x(), c.y(), std::max(end.z() + 0.6, 2.6) + 1.2}, fr, 1.3, Material::kFoliage,
+                   0.2f);
     }  // facade: the wall is there; none: free end (tests)
   }
 
   WorldWire makeWire(const WireSpec& s, int id) {
     const WorldSpec& ws = w.config.world;
     const double x = traj.xAtArcLength(s.along_m);
-    const Eigen::Vector2d X = traj.pathPoint(x), tau = traj.pathTangent(x), nrm = traj.pathNormal(x);
+    const Eigen::Vector2d X = traj.pathPoint(x), tau = traj.pathTangent(x),
+                          nrm = traj.pathNormal(x);
     std::vector<Eigen::Vector3d> pts;
     std::string left_kind = s.left_anchor, right_kind = s.right_anchor;
     Eigen::Vector2d outL, outR;
@@ -378,11 +388,15 @@ struct Builder {
       const Eigen::Vector2d u = std::cos(ang) * tau + std::sin(ang) * nrm;  // right -> left
       double targetL = s.left_m, targetR = -s.right_m;
       if (left_kind == "facade") {
-        if (!hasFacades(+1)) throw std::runtime_error("wire " + std::to_string(id) + ": no facade on the left in this environment");
+        if (!hasFacades(+1))
+          throw std::runtime_error("wire " + std::to_string(id) +
+                                   ": no facade on the left in this environment");
         targetL = facadeLateral(+1, s.along_m);
       }
       if (right_kind == "facade") {
-        if (!hasFacades(-1)) throw std::runtime_error("wire " + std::to_string(id) + ": no facade on the right in this environment");
+        if (!hasFacades(-1))
+          throw std::runtime_error("wire " + std::to_string(id) +
+                                   ": no facade on the right in this environment");
         targetR = facadeLateral(-1, s.along_m);
       }
       const double sa = std::max(std::sin(ang), 0.2);
@@ -395,7 +409,9 @@ struct Builder {
     }
     for (auto& p : pts) p = {round4(p.x()), round4(p.y()), round4(p.z())};
     if (pts.front().z() < 0.1 || pts.back().z() < 0.1)
-      throw std::runtime_error("wire " + std::to_string(id) + ": an anchor would be below the ground (reduce sag or raise height_m)");
+      throw std::runtime_error(
+          "wire " + std::to_string(id) +
+          ": an anchor would be below the ground (reduce sag or raise height_m)");
     double hmin;
     const std::string level = classifyWire(traj, ws.corridor_half_width_m, pts, &hmin);
     if (level != s.level)
@@ -426,7 +442,8 @@ struct Builder {
       off[k] = 0.35 + 0.45 * k;
     }
     for (size_t i = 0; i + 1 < pole_along.size(); ++i) {
-      const Eigen::Vector2d A = at(pole_along[i], pole_lateral), B = at(pole_along[i + 1], pole_lateral);
+      const Eigen::Vector2d A = at(pole_along[i], pole_lateral),
+                            B = at(pole_along[i + 1], pole_lateral);
       for (int k = 0; k < n; ++k) {
         const double top = w.config.world.environment == "park" ? 5.3 : 7.3;
         const double h = top - off[k];

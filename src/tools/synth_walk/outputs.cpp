@@ -82,7 +82,8 @@ void BagOutput::writeFrame(int64_t stamp_ns, const cv::Mat& mono8) {
   img.step = mono8.cols;
   img.data.resize(static_cast<size_t>(mono8.rows) * mono8.cols);
   for (int r = 0; r < mono8.rows; ++r)
-    std::copy(mono8.ptr<uint8_t>(r), mono8.ptr<uint8_t>(r) + mono8.cols, img.data.begin() + static_cast<size_t>(r) * mono8.cols);
+    std::copy(mono8.ptr<uint8_t>(r), mono8.ptr<uint8_t>(r) + mono8.cols,
+              img.data.begin() + static_cast<size_t>(r) * mono8.cols);
   sensor_msgs::CameraInfo ci = impl_->info;
   ci.header.stamp = img.header.stamp;
   ci.header.seq = impl_->seq++;
@@ -94,7 +95,8 @@ void BagOutput::close() {
   if (impl_ && impl_->bag.isOpen()) impl_->bag.close();
 }
 
-EurocOutput::EurocOutput(const std::string& root, const CameraModel& cam, const SceneConfig& config) {
+EurocOutput::EurocOutput(const std::string& root, const CameraModel& cam,
+                         const SceneConfig& config) {
   namespace fs = std::filesystem;
   const std::string mav = root + "/mav0";
   cam_dir_ = mav + "/cam0/data";
@@ -108,36 +110,39 @@ EurocOutput::EurocOutput(const std::string& root, const CameraModel& cam, const 
     return f;
   };
   std::FILE* body = open(mav + "/body.yaml");
-  std::fprintf(body, "%%YAML:1.0\ncomment: synth_walk chest-mounted camera; body = camera optical frame\n");
+  std::fprintf(
+      body, "%%YAML:1.0\ncomment: synth_walk chest-mounted camera; body = camera optical frame\n");
   std::fclose(body);
   std::FILE* cs = open(mav + "/cam0/sensor.yaml");
-  std::fprintf(cs,
-               "%%YAML:1.0\n# General sensor definitions.\nsensor_type: camera\n"
-               "comment: synth_walk camera (scene %s, seed %d)\n\n"
-               "# Sensor extrinsics wrt. the body-frame.\nT_BS:\n  cols: 4\n  rows: 4\n"
-               "  data: [1.0, 0.0, 0.0, 0.0,\n         0.0, 1.0, 0.0, 0.0,\n"
-               "         0.0, 0.0, 1.0, 0.0,\n         0.0, 0.0, 0.0, 1.0]\n\n"
-               "# Camera specific definitions.\nrate_hz: %g\nresolution: [%d, %d]\n"
-               "camera_model: pinhole\nintrinsics: [%.6f, %.6f, %.6f, %.6f] #fu, fv, cu, cv\n"
-               "distortion_model: radial-tangential\ndistortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n",
-               config.name.c_str(), config.seed, config.camera.fps, cam.width, cam.height, cam.fx,
-               cam.fy, cam.cx, cam.cy);
+  std::fprintf(
+      cs,
+      "%%YAML:1.0\n# General sensor definitions.\nsensor_type: camera\n"
+      "comment: synth_walk camera (scene %s, seed %d)\n\n"
+      "# Sensor extrinsics wrt. the body-frame.\nT_BS:\n  cols: 4\n  rows: 4\n"
+      "  data: [1.0, 0.0, 0.0, 0.0,\n         0.0, 1.0, 0.0, 0.0,\n"
+      "         0.0, 0.0, 1.0, 0.0,\n         0.0, 0.0, 0.0, 1.0]\n\n"
+      "# Camera specific definitions.\nrate_hz: %g\nresolution: [%d, %d]\n"
+      "camera_model: pinhole\nintrinsics: [%.6f, %.6f, %.6f, %.6f] #fu, fv, cu, cv\n"
+      "distortion_model: radial-tangential\ndistortion_coefficients: [0.0, 0.0, 0.0, 0.0]\n",
+      config.name.c_str(), config.seed, config.camera.fps, cam.width, cam.height, cam.fx, cam.fy,
+      cam.cx, cam.cy);
   std::fclose(cs);
   std::FILE* is = open(mav + "/imu0/sensor.yaml");
   const ImuSpec& m = config.imu;
-  std::fprintf(is,
-               "%%YAML:1.0\n#Default imu sensor yaml file\nsensor_type: imu\n"
-               "comment: synth_walk IMU (phone grade), axes = camera optical frame\n\n"
-               "# Sensor extrinsics wrt. the body-frame.\nT_BS:\n  cols: 4\n  rows: 4\n"
-               "  data: [1.0, 0.0, 0.0, 0.0,\n         0.0, 1.0, 0.0, 0.0,\n"
-               "         0.0, 0.0, 1.0, 0.0,\n         0.0, 0.0, 0.0, 1.0]\n"
-               "rate_hz: %g\n\n# inertial sensor noise model parameters (static)\n"
-               "gyroscope_noise_density: %.6e     # [ rad / s / sqrt(Hz) ]   ( gyro \"white noise\" )\n"
-               "gyroscope_random_walk: %.6e       # [ rad / s^2 / sqrt(Hz) ] ( gyro bias diffusion )\n"
-               "accelerometer_noise_density: %.6e  # [ m / s^2 / sqrt(Hz) ]   ( accel \"white noise\" )\n"
-               "accelerometer_random_walk: %.6e  # [ m / s^3 / sqrt(Hz) ].  ( accel bias diffusion )\n",
-               m.rate_hz, m.gyro_noise_density, m.gyro_random_walk, m.accel_noise_density,
-               m.accel_random_walk);
+  std::fprintf(
+      is,
+      "%%YAML:1.0\n#Default imu sensor yaml file\nsensor_type: imu\n"
+      "comment: synth_walk IMU (phone grade), axes = camera optical frame\n\n"
+      "# Sensor extrinsics wrt. the body-frame.\nT_BS:\n  cols: 4\n  rows: 4\n"
+      "  data: [1.0, 0.0, 0.0, 0.0,\n         0.0, 1.0, 0.0, 0.0,\n"
+      "         0.0, 0.0, 1.0, 0.0,\n         0.0, 0.0, 0.0, 1.0]\n"
+      "rate_hz: %g\n\n# inertial sensor noise model parameters (static)\n"
+      "gyroscope_noise_density: %.6e     # [ rad / s / sqrt(Hz) ]   ( gyro \"white noise\" )\n"
+      "gyroscope_random_walk: %.6e       # [ rad / s^2 / sqrt(Hz) ] ( gyro bias diffusion )\n"
+      "accelerometer_noise_density: %.6e  # [ m / s^2 / sqrt(Hz) ]   ( accel \"white noise\" )\n"
+      "accelerometer_random_walk: %.6e  # [ m / s^3 / sqrt(Hz) ].  ( accel bias diffusion )\n",
+      m.rate_hz, m.gyro_noise_density, m.gyro_random_walk, m.accel_noise_density,
+      m.accel_random_walk);
   std::fclose(is);
   cam_csv_ = open(mav + "/cam0/data.csv");
   std::fprintf(cam_csv_, "#timestamp [ns],filename\n");
@@ -148,13 +153,15 @@ EurocOutput::EurocOutput(const std::string& root, const CameraModel& cam, const 
 }
 
 void EurocOutput::writeImu(const SynthImuSample& s) {
-  std::fprintf(imu_csv_, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", static_cast<long long>(s.stamp_ns),
-               s.gyro.x(), s.gyro.y(), s.gyro.z(), s.accel.x(), s.accel.y(), s.accel.z());
+  std::fprintf(imu_csv_, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+               static_cast<long long>(s.stamp_ns), s.gyro.x(), s.gyro.y(), s.gyro.z(), s.accel.x(),
+               s.accel.y(), s.accel.z());
 }
 
 void EurocOutput::writeFrame(int64_t stamp_ns, const cv::Mat& mono8) {
   const std::string name = std::to_string(stamp_ns) + ".png";
-  if (!cv::imwrite(cam_dir_ + "/" + name, mono8)) throw std::runtime_error("cannot write " + cam_dir_ + "/" + name);
+  if (!cv::imwrite(cam_dir_ + "/" + name, mono8))
+    throw std::runtime_error("cannot write " + cam_dir_ + "/" + name);
   std::fprintf(cam_csv_, "%lld,%s\n", static_cast<long long>(stamp_ns), name.c_str());
 }
 
@@ -175,8 +182,10 @@ cv::Mat contactSheet(const std::vector<cv::Mat>& frames, const std::vector<std::
     cv::resize(frames[k], small, cv::Size(tw, th), 0, 0, cv::INTER_AREA);
     cv::cvtColor(small, color, cv::COLOR_GRAY2BGR);
     if (k < labels.size()) {
-      cv::putText(color, labels[k], cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 3);
-      cv::putText(color, labels[k], cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 255, 255), 1);
+      cv::putText(color, labels[k], cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                  cv::Scalar(0, 0, 0), 3);
+      cv::putText(color, labels[k], cv::Point(4, 14), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                  cv::Scalar(0, 255, 255), 1);
     }
     const int r = static_cast<int>(k) / columns, c = static_cast<int>(k) % columns;
     color.copyTo(sheet(cv::Rect(c * (tw + 2) + 1, r * (th + 2) + 1, tw, th)));

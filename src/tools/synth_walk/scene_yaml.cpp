@@ -10,9 +10,11 @@
 namespace twv::synth {
 namespace {
 
-void flatten(const YAML::Node& n, const std::string& prefix, std::map<std::string, YAML::Node>* out) {
+void flatten(const YAML::Node& n, const std::string& prefix,
+             std::map<std::string, YAML::Node>* out) {
   for (const auto& kv : n) {
-    const std::string key = prefix.empty() ? kv.first.as<std::string>() : prefix + "/" + kv.first.as<std::string>();
+    const std::string key =
+        prefix.empty() ? kv.first.as<std::string>() : prefix + "/" + kv.first.as<std::string>();
     if (kv.second.IsMap())
       flatten(kv.second, key, out);
     else
@@ -87,8 +89,8 @@ struct Dumper {
 
 }  // namespace
 
-bool loadSceneYaml(const std::string& path, long long seed_override, SceneConfig* out,
-                   int* frames, std::string* error) {
+bool loadSceneYaml(const std::string& path, long long seed_override, SceneConfig* out, int* frames,
+                   std::string* error) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);

@@ -11,8 +11,8 @@ namespace twv::synth {
 // the seed (seed_override if >= 0, else the file's `seed`, else 0); every other key
 // overrides one parameter ("group: {key: value}"), `wires:` replaces the wire list.
 // Unknown keys are errors. *frames gets the file's `frames` (0 if absent).
-bool loadSceneYaml(const std::string& path, long long seed_override, SceneConfig* out,
-                   int* frames, std::string* error);
+bool loadSceneYaml(const std::string& path, long long seed_override, SceneConfig* out, int* frames,
+                   std::string* error);
 
 // Every parameter (re-loadable: loading it gives back the same configuration).
 std::string sceneToYaml(const SceneConfig& config, int frames);

@@ -1,10 +1,10 @@
 // wires.yaml / groundtruth.tum writers and the dedicated readers.
+#include "thin_wire_vo/core/synth/ground_truth.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
-
-#include "thin_wire_vo/core/synth/ground_truth.h"
 
 using namespace twv::synth;
 
@@ -78,7 +78,9 @@ TEST(SynthGroundTruth, WiresYamlRejectsMalformedFiles) {
   EXPECT_FALSE(readWiresYaml(tmpPath("does_not_exist.yaml"), &out, &err));
   EXPECT_NE(err.find("cannot open"), std::string::npos);
   const std::string p = tmpPath("wires_bad.yaml");
-  writeText(p, "wires:\n  - id: 0\n    diameter_m: 0.003\n    level: head\n    points: [[0, 0], [1, 1, 1]]\n");
+  writeText(p,
+            "wires:\n  - id: 0\n    diameter_m: 0.003\n    level: head\n    points: [[0, 0], [1, "
+            "1, 1]]\n");
   EXPECT_FALSE(readWiresYaml(p, &out, &err));
   EXPECT_NE(err.find("points"), std::string::npos);
   writeText(p, "wires:\n  - id: 0\n    level: neck\n    points: [[0, 0, 1], [1, 1, 1]]\n");
@@ -94,7 +96,8 @@ TEST(SynthGroundTruth, TumRoundTripAndInterpolation) {
   for (int i = 0; i < 3; ++i) {
     in[i].t = 1.0 + i / 30.0;
     in[i].p = {0.1 * i, -0.2 * i, 1.3};
-    in[i].q = Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d(0.3, 0.4, 0.5).normalized()));
+    in[i].q =
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d(0.3, 0.4, 0.5).normalized()));
   }
   const std::string p = tmpPath("gt.tum");
   ASSERT_TRUE(writeTum(p, in));

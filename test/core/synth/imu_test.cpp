@@ -16,8 +16,8 @@ using namespace twv::synth;
 namespace {
 
 struct WindowError {
-  double rot_rad = 0;   // |log(R_imu^T R_gt)|
-  double vel_mps = 0;   // |dv_imu - dv_gt|
+  double rot_rad = 0;  // |log(R_imu^T R_gt)|
+  double vel_mps = 0;  // |dv_imu - dv_gt|
 };
 
 // Integrates samples [k0, k1) (midpoint rule on the rotation, trapezoid on the specific
@@ -31,7 +31,8 @@ WindowError integrateWindow(const WalkTrajectory& traj, const std::vector<SynthI
   Eigen::Vector3d v = s0.v_world;
   for (size_t k = k0; k < k1; ++k) {
     const double dt = imu[k + 1].t - imu[k].t;
-    Eigen::Vector3d w0 = imu[k].gyro, w1 = imu[k + 1].gyro, a0 = imu[k].accel, a1 = imu[k + 1].accel;
+    Eigen::Vector3d w0 = imu[k].gyro, w1 = imu[k + 1].gyro, a0 = imu[k].accel,
+                    a1 = imu[k + 1].accel;
     if (remove_bias) {
       w0 -= imu[k].gyro_bias;
       w1 -= imu[k + 1].gyro_bias;
@@ -136,7 +137,8 @@ TEST(SynthImu, NoisyIntegrationAgreesWithinTheNoiseModel) {
   // g * sigma_g * sqrt(int_0^T (T - t) dt) = g sigma_g T^1.5 / sqrt(3) (per tilt axis).
   const double T = 1.0, sg = c.imu.gyro_noise_density, sa = c.imu.accel_noise_density;
   const double rot_sigma = sg * std::sqrt(T) * std::sqrt(3.0);  // norm over 3 axes
-  const double vel_sigma = std::sqrt(3 * sa * sa * T + 2 * std::pow(kGravity * sg, 2) * T * T * T / 3);
+  const double vel_sigma =
+      std::sqrt(3 * sa * sa * T + 2 * std::pow(kGravity * sg, 2) * T * T * T / 3);
   double sr = 0, sv = 0, worst_r = 0, worst_v = 0;
   int n = 0;
   for (size_t k0 = 0; k0 + 200 < imu.size(); k0 += 100, ++n) {

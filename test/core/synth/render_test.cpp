@@ -15,7 +15,9 @@ using namespace twv::synth;
 
 namespace {
 
-std::string tmpPath(const std::string& name) { return std::string(TWV_BINARY_DIR) + "/test_synth_" + name; }
+std::string tmpPath(const std::string& name) {
+  return std::string(TWV_BINARY_DIR) + "/test_synth_" + name;
+}
 
 // Open ground + sky with three free-hanging wires (no supports, nothing to occlude them):
 // every wire pixel is visible, so the mask must equal the projected coverage exactly.
@@ -65,7 +67,8 @@ cv::Mat referenceCoverage(const CameraModel& cam, const TumPose& pose,
     };
     std::vector<Seg> segs;
     for (size_t k = 0; k + 1 < w.points.size(); ++k) {
-      const Eigen::Vector3d a = R_cw * (w.points[k] - pose.p), b = R_cw * (w.points[k + 1] - pose.p);
+      const Eigen::Vector3d a = R_cw * (w.points[k] - pose.p),
+                            b = R_cw * (w.points[k + 1] - pose.p);
       if (a.z() < 0.05 || b.z() < 0.05) continue;
       Seg s;
       cam.project(a, &s.a);
@@ -80,9 +83,11 @@ cv::Mat referenceCoverage(const CameraModel& cam, const TumPose& pose,
       const Seg& s = segs[k];
       const double m = 0.5 * cam.fx * w.diameter_m * std::max(s.ia, s.ib) + 1.0;
       const int u0 = std::max(0, static_cast<int>(std::floor(std::min(s.a.x(), s.b.x()) - m)));
-      const int u1 = std::min(cam.width - 1, static_cast<int>(std::ceil(std::max(s.a.x(), s.b.x()) + m)));
+      const int u1 =
+          std::min(cam.width - 1, static_cast<int>(std::ceil(std::max(s.a.x(), s.b.x()) + m)));
       const int v0 = std::max(0, static_cast<int>(std::floor(std::min(s.a.y(), s.b.y()) - m)));
-      const int v1 = std::min(cam.height - 1, static_cast<int>(std::ceil(std::max(s.a.y(), s.b.y()) + m)));
+      const int v1 =
+          std::min(cam.height - 1, static_cast<int>(std::ceil(std::max(s.a.y(), s.b.y()) + m)));
       for (int v = v0; v <= v1; ++v)
         for (int u = u0; u <= u1; ++u) cand[v * cam.width + u].push_back(static_cast<int>(k));
     }
@@ -99,7 +104,8 @@ cv::Mat referenceCoverage(const CameraModel& cam, const TumPose& pose,
               const Eigen::Vector2d e = s.b - s.a;
               const double t_raw = (q - s.a).dot(e) / e.squaredNorm();
               // Flat cut at the two ends of the wire, round joints inside.
-              if ((k == 0 && t_raw < 0) || (k + 1 == static_cast<int>(segs.size()) && t_raw > 1)) continue;
+              if ((k == 0 && t_raw < 0) || (k + 1 == static_cast<int>(segs.size()) && t_raw > 1))
+                continue;
               const double t = std::clamp(t_raw, 0.0, 1.0);
               const double wpx = cam.fx * w.diameter_m * (s.ia + t * (s.ib - s.ia));
               if ((q - (s.a + t * e)).squaredNorm() <= 0.25 * wpx * wpx) {
@@ -186,10 +192,10 @@ TEST(SynthRender, MasksAgreeWithProjectedWiresThroughGroundTruthFiles) {
         mismatches += m != (rc >= 0.25f);
       }
   }
-  EXPECT_GT(mask_px, 200);           // the wires are really in the masks
+  EXPECT_GT(mask_px, 200);  // the wires are really in the masks
   EXPECT_EQ(mismatches, 0);
   EXPECT_LE(std::abs(mask_px - ref_mask_px), borderline);
-  EXPECT_LT(max_cov_err, 0.03);      // analytic coverage = supersampled coverage
+  EXPECT_LT(max_cov_err, 0.03);  // analytic coverage = supersampled coverage
 }
 
 TEST(SynthRender, MasksInAClutteredSceneLieOnTheProjectedWires) {

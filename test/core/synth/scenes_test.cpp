@@ -85,7 +85,8 @@ TEST(SynthScenes, AllBuiltinScenesBuildWithTheirContent) {
 }
 
 TEST(SynthScenes, SeedChangesTheSceneAndIsReproducible) {
-  const SceneConfig a = builtinScene("street_head_wire", 1), b = builtinScene("street_head_wire", 1);
+  const SceneConfig a = builtinScene("street_head_wire", 1),
+                    b = builtinScene("street_head_wire", 1);
   const SceneConfig c = builtinScene("street_head_wire", 2);
   EXPECT_EQ(a.camera.height_m, b.camera.height_m);
   EXPECT_EQ(a.wires[0].along_m, b.wires[0].along_m);
@@ -110,15 +111,51 @@ TEST(SynthScenes, ValidationRejectsOutOfRange) {
     EXPECT_NE(e.find(key), std::string::npos) << e;
     EXPECT_EQ(e.find('\n'), std::string::npos);
   };
-  { SceneConfig s = c; s.camera.width = 10; expectBad(s, "camera/width"); }
-  { SceneConfig s = c; s.camera.fps = 0; expectBad(s, "camera/fps"); }
-  { SceneConfig s = c; s.walk.speed_mps = 5; expectBad(s, "walk/speed_mps"); }
-  { SceneConfig s = c; s.camera.exposure_ms = 50; expectBad(s, "camera/exposure_ms"); }
-  { SceneConfig s = c; s.world.environment = "moon"; expectBad(s, "world/environment"); }
-  { SceneConfig s = c; s.wires[0].level = "knee"; expectBad(s, "wires[0]/level"); }
-  { SceneConfig s = c; s.wires[0].height_m = 2.2; expectBad(s, "wires[0]/height_m"); }
-  { SceneConfig s = c; s.wires[0].diameter_m = 0.5; expectBad(s, "wires[0]/diameter_m"); }
-  { SceneConfig s = c; s.walk.duration_s = std::nan(""); expectBad(s, "walk/duration_s"); }
+  {
+    SceneConfig s = c;
+    s.camera.width = 10;
+    expectBad(s, "camera/width");
+  }
+  {
+    SceneConfig s = c;
+    s.camera.fps = 0;
+    expectBad(s, "camera/fps");
+  }
+  {
+    SceneConfig s = c;
+    s.walk.speed_mps = 5;
+    expectBad(s, "walk/speed_mps");
+  }
+  {
+    SceneConfig s = c;
+    s.camera.exposure_ms = 50;
+    expectBad(s, "camera/exposure_ms");
+  }
+  {
+    SceneConfig s = c;
+    s.world.environment = "moon";
+    expectBad(s, "world/environment");
+  }
+  {
+    SceneConfig s = c;
+    s.wires[0].level = "knee";
+    expectBad(s, "wires[0]/level");
+  }
+  {
+    SceneConfig s = c;
+    s.wires[0].height_m = 2.2;
+    expectBad(s, "wires[0]/height_m");
+  }
+  {
+    SceneConfig s = c;
+    s.wires[0].diameter_m = 0.5;
+    expectBad(s, "wires[0]/diameter_m");
+  }
+  {
+    SceneConfig s = c;
+    s.walk.duration_s = std::nan("");
+    expectBad(s, "walk/duration_s");
+  }
   SceneConfig s = c;
   s.camera.width = 10;
   EXPECT_THROW(buildWorld(s), std::runtime_error);

@@ -25,9 +25,9 @@ struct WireGroundTruth {
   int id = 0;
   double diameter_m = 0;
   bool hazard = false;
-  std::string level;                       // head | torso | overhead | low | side
-  std::vector<Eigen::Vector3d> points;     // world polyline, m
-  std::optional<double> contact_time_s;    // absolute timestamp (same clock as the data), s
+  std::string level;                     // head | torso | overhead | low | side
+  std::vector<Eigen::Vector3d> points;   // world polyline, m
+  std::optional<double> contact_time_s;  // absolute timestamp (same clock as the data), s
 };
 
 struct TumPose {
@@ -46,7 +46,6 @@ bool readTum(const std::string& path, std::vector<TumPose>* poses, std::string* 
 
 // Pose at time t by linear/slerp interpolation of a time-sorted trajectory; false if t is
 // outside [front.t - tol, back.t + tol].
-bool interpolatePose(const std::vector<TumPose>& poses, double t, TumPose* out,
-                     double tol = 1e-6);
+bool interpolatePose(const std::vector<TumPose>& poses, double t, TumPose* out, double tol = 1e-6);
 
 }  // namespace twv::synth

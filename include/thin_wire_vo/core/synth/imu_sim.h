@@ -18,10 +18,10 @@ constexpr double kGravity = 9.81;  // m/s^2
 
 struct SynthImuSample {
   int64_t stamp_ns = 0;
-  double t = 0;                // walk time, s
-  Eigen::Vector3d gyro;        // rad/s
-  Eigen::Vector3d accel;       // m/s^2
-  Eigen::Vector3d gyro_bias;   // true bias at this sample
+  double t = 0;               // walk time, s
+  Eigen::Vector3d gyro;       // rad/s
+  Eigen::Vector3d accel;      // m/s^2
+  Eigen::Vector3d gyro_bias;  // true bias at this sample
   Eigen::Vector3d accel_bias;
 };
 

@@ -23,26 +23,26 @@ namespace twv::synth {
 
 struct WireFrameStats {
   int id = 0;
-  int visible_pixels = 0;      // pixels with visible coverage > 0
-  int mask_pixels = 0;         // pixels with this wire's coverage >= 0.25
-  float max_width_px = 0;      // projected diameter at the closest visible point, px
-  float min_width_px = 0;      // ... at the farthest visible point, px
+  int visible_pixels = 0;  // pixels with visible coverage > 0
+  int mask_pixels = 0;     // pixels with this wire's coverage >= 0.25
+  float max_width_px = 0;  // projected diameter at the closest visible point, px
+  float min_width_px = 0;  // ... at the farthest visible point, px
 };
 
 struct RenderedFrame {
   int index = 0;
   int64_t stamp_ns = 0;
-  double t = 0;                 // walk time, s
+  double t = 0;  // walk time, s
   CameraState state;
-  cv::Mat image;                // CV_8UC1
-  cv::Mat mask;                 // CV_8UC1, 255 where visible wire coverage >= 0.25
-  cv::Mat coverage;             // CV_32FC1, visible wire coverage 0..1 (before blur)
+  cv::Mat image;     // CV_8UC1
+  cv::Mat mask;      // CV_8UC1, 255 where visible wire coverage >= 0.25
+  cv::Mat coverage;  // CV_32FC1, visible wire coverage 0..1 (before blur)
   std::vector<WireFrameStats> wires;
 };
 
 struct RenderOptions {
   bool motion_blur = true;
-  bool noise = true;            // sensor noise (the photometric model stays on)
+  bool noise = true;  // sensor noise (the photometric model stays on)
 };
 
 // Pinhole camera of a scene (no distortion): fx = fy from hfov, principal point at the centre.

@@ -76,7 +76,7 @@ inline float lineCoverage(float d, float w, float footprint_m) {
 
 // Coverage of periodic lines (period p, width w) at coordinate a, filtered by footprint.
 inline float gridLineCoverage(float a, float period, float w, float footprint_m) {
-  if (footprint_m > 0.5f * period) return w / period;  // fully minified: mean value
+  if (footprint_m > 0.5f * period) return w / period;          // fully minified: mean value
   const float f = a / period - std::floor(a / period + 0.5f);  // [-0.5, 0.5)
   return lineCoverage(std::fabs(f) * period, w, footprint_m);
 }

@@ -29,28 +29,29 @@ struct CameraSpec {
     v("hfov_deg", hfov_deg, "horizontal field of view, deg (square pixels, no distortion)");
     v("height_m", height_m, "camera optical centre above the ground, m (chest mount)");
     v("pitch_deg", pitch_deg, "downward pitch of the optical axis, deg");
-    v("exposure_ms", exposure_ms, "exposure time, ms; motion blur integrates the image motion over it");
+    v("exposure_ms", exposure_ms,
+      "exposure time, ms; motion blur integrates the image motion over it");
   }
 };
 
 struct WalkSpec {
-  double start_time_s = 1.0;     // timestamp of the first frame / IMU sample, s
-  double duration_s = 30.0;      // s
-  double still_s = 1.5;          // standing still at the start, s
-  double accel_s = 2.0;          // smooth ramp to walking speed, s
-  double speed_mps = 1.2;        // forward walking speed, m/s
-  double speed_var = 0.05;       // relative amplitude of slow speed changes
+  double start_time_s = 1.0;  // timestamp of the first frame / IMU sample, s
+  double duration_s = 30.0;   // s
+  double still_s = 1.5;       // standing still at the start, s
+  double accel_s = 2.0;       // smooth ramp to walking speed, s
+  double speed_mps = 1.2;     // forward walking speed, m/s
+  double speed_var = 0.05;    // relative amplitude of slow speed changes
   double speed_var_period_s = 9.0;
-  double curve_amp_m = 1.0;      // lateral amplitude of the gentle path curves, m
+  double curve_amp_m = 1.0;  // lateral amplitude of the gentle path curves, m
   double curve_wavelength_m = 45.0;
   double curve_phase_rad = 0.0;
-  double step_hz = 1.9;          // step frequency (vertical bob); sway/yaw at half of it, Hz
-  double bob_m = 0.03;           // vertical gait bobbing amplitude, m
-  double sway_m = 0.02;          // lateral sway amplitude, m
-  double surge_m = 0.01;         // forward/backward surge amplitude, m
-  double yaw_osc_deg = 1.5;      // yaw oscillation amplitude at stride frequency, deg
-  double roll_osc_deg = 1.0;     // deg
-  double pitch_osc_deg = 0.8;    // deg, at step frequency
+  double step_hz = 1.9;        // step frequency (vertical bob); sway/yaw at half of it, Hz
+  double bob_m = 0.03;         // vertical gait bobbing amplitude, m
+  double sway_m = 0.02;        // lateral sway amplitude, m
+  double surge_m = 0.01;       // forward/backward surge amplitude, m
+  double yaw_osc_deg = 1.5;    // yaw oscillation amplitude at stride frequency, deg
+  double roll_osc_deg = 1.0;   // deg
+  double pitch_osc_deg = 0.8;  // deg, at step frequency
   double gait_phase_rad = 0.0;
 
   template <class V>
@@ -88,10 +89,10 @@ struct PhotoSpec {
   double vignetting = 0.3;       // relative darkening in the image corners
   double sun_elevation_deg = 40.0;
   double sun_azimuth_deg = 30.0;  // from the world x axis, deg
-  double sun = 0.6;              // direct light
-  double ambient = 0.45;         // sky light on a horizontal surface
-  double sky = 0.9;              // sky radiance near the zenith (1 = white at brightness 1)
-  double lit_windows = 0.0;      // fraction of windows lit from inside (evening)
+  double sun = 0.6;               // direct light
+  double ambient = 0.45;          // sky light on a horizontal surface
+  double sky = 0.9;               // sky radiance near the zenith (1 = white at brightness 1)
+  double lit_windows = 0.0;       // fraction of windows lit from inside (evening)
 
   template <class V>
   void visit(V& v) {
@@ -115,12 +116,12 @@ struct PhotoSpec {
 
 struct ImuSpec {
   double rate_hz = 200.0;
-  double gyro_noise_density = 0.005;     // rad/s/sqrt(Hz)
-  double gyro_random_walk = 2e-4;        // rad/s^2/sqrt(Hz)
-  double accel_noise_density = 0.05;     // m/s^2/sqrt(Hz)
-  double accel_random_walk = 2e-3;       // m/s^3/sqrt(Hz)
-  double gyro_bias_sigma = 0.005;        // initial bias sigma per axis, rad/s
-  double accel_bias_sigma = 0.05;        // initial bias sigma per axis, m/s^2
+  double gyro_noise_density = 0.005;  // rad/s/sqrt(Hz)
+  double gyro_random_walk = 2e-4;     // rad/s^2/sqrt(Hz)
+  double accel_noise_density = 0.05;  // m/s^2/sqrt(Hz)
+  double accel_random_walk = 2e-3;    // m/s^3/sqrt(Hz)
+  double gyro_bias_sigma = 0.005;     // initial bias sigma per axis, rad/s
+  double accel_bias_sigma = 0.05;     // initial bias sigma per axis, m/s^2
 
   template <class V>
   void visit(V& v) {
@@ -154,7 +155,8 @@ struct WorldSpec {
     v("pole_spacing_m", pole_spacing_m, "spacing of poles along the path, m (0 = none)");
     v("tree_spacing_m", tree_spacing_m, "mean spacing of trees, m (0 = none)");
     v("parked_spacing_m", parked_spacing_m, "mean spacing of parked objects, m (0 = none)");
-    v("overhead_lines", overhead_lines, "number of power/telecom lines strung along the path between poles");
+    v("overhead_lines", overhead_lines,
+      "number of power/telecom lines strung along the path between poles");
     v("low_texture", low_texture, "fraction of plain, low-texture facades (0..1)");
   }
 };
@@ -163,25 +165,26 @@ struct WorldSpec {
 // path at `along_m`; side wires run alongside it at `lateral_m`. The world builder
 // checks that the realised geometry has the stated level and fails otherwise.
 struct WireSpec {
-  std::string level = "head";   // head | torso | overhead | low | side
-  double along_m = 15.0;        // path distance of the crossing (side: of the span centre), m
-  double height_m = 1.8;        // lowest height within the corridor (side: lowest point), m
-  double diameter_m = 0.003;    // m
-  double sag_m = 0.25;          // sag at mid-span below the chord, m
-  double angle_deg = 85.0;      // crossing angle to the path direction (90 = perpendicular)
-  double left_m = 4.0;          // lateral reach of the left anchor (crossing wires), m
-  double right_m = 4.0;         // lateral reach of the right anchor (crossing wires), m
-  double slope_m = 0.2;         // anchor height difference right minus left (before sag), m
-  double lateral_m = 2.0;       // side wires: signed lateral offset, + = left, m
-  double span_m = 10.0;         // side wires: length, m
-  double albedo = 0.08;         // reflectance: dark cable ~0.05-0.15, bright/metal ~0.6-0.9
+  std::string level = "head";         // head | torso | overhead | low | side
+  double along_m = 15.0;              // path distance of the crossing (side: of the span centre), m
+  double height_m = 1.8;              // lowest height within the corridor (side: lowest point), m
+  double diameter_m = 0.003;          // m
+  double sag_m = 0.25;                // sag at mid-span below the chord, m
+  double angle_deg = 85.0;            // crossing angle to the path direction (90 = perpendicular)
+  double left_m = 4.0;                // lateral reach of the left anchor (crossing wires), m
+  double right_m = 4.0;               // lateral reach of the right anchor (crossing wires), m
+  double slope_m = 0.2;               // anchor height difference right minus left (before sag), m
+  double lateral_m = 2.0;             // side wires: signed lateral offset, + = left, m
+  double span_m = 10.0;               // side wires: length, m
+  double albedo = 0.08;               // reflectance: dark cable ~0.05-0.15, bright/metal ~0.6-0.9
   std::string left_anchor = "pole";   // pole | facade | tree
   std::string right_anchor = "pole";  // pole | facade | tree
 
   template <class V>
   void visit(V& v) {
     v("level", level, "head | torso | overhead | low | side");
-    v("along_m", along_m, "distance along the path of the crossing (side wires: of the span centre), m");
+    v("along_m", along_m,
+      "distance along the path of the crossing (side wires: of the span centre), m");
     v("height_m", height_m, "lowest height within the corridor (side wires: lowest point), m");
     v("diameter_m", diameter_m, "wire diameter, m");
     v("sag_m", sag_m, "catenary sag at mid-span below the chord, m");

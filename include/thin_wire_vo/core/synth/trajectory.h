@@ -16,12 +16,12 @@
 namespace twv::synth {
 
 struct CameraState {
-  double t = 0;                  // s (walk time, 0 = first frame)
+  double t = 0;  // s (walk time, 0 = first frame)
   Eigen::Matrix3d R_world_cam = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d p_world_cam = Eigen::Vector3d::Zero();   // m
-  Eigen::Vector3d v_world = Eigen::Vector3d::Zero();       // m/s
-  Eigen::Vector3d a_world = Eigen::Vector3d::Zero();       // m/s^2
-  Eigen::Vector3d w_cam = Eigen::Vector3d::Zero();         // body rate in the camera frame, rad/s
+  Eigen::Vector3d p_world_cam = Eigen::Vector3d::Zero();  // m
+  Eigen::Vector3d v_world = Eigen::Vector3d::Zero();      // m/s
+  Eigen::Vector3d a_world = Eigen::Vector3d::Zero();      // m/s^2
+  Eigen::Vector3d w_cam = Eigen::Vector3d::Zero();        // body rate in the camera frame, rad/s
 };
 
 class WalkTrajectory {
@@ -49,7 +49,7 @@ class WalkTrajectory {
  private:
   SceneConfig cfg_;
   double k1_, k2_, a1_, a2_, ph1_, ph2_;  // path curve terms
-  std::vector<double> arc_table_;          // arc length at x = i * kArcStep
+  std::vector<double> arc_table_;         // arc length at x = i * kArcStep
   static constexpr double kArcStep = 0.05;
 };
 

@@ -52,10 +52,10 @@ struct World {
   WalkTrajectory traj;
   std::vector<Primitive> prims;
   std::vector<WorldWire> wires;
-  int frames = 0;        // number of frames
-  double end_t = 0;      // walk time of the last frame, s
-  double kerb_lateral_m = -1.8;     // street: lateral offset of the kerb (road beyond), m
-  double path_half_width_m = 1.3;   // park: half width of the gravel path, m
+  int frames = 0;                  // number of frames
+  double end_t = 0;                // walk time of the last frame, s
+  double kerb_lateral_m = -1.8;    // street: lateral offset of the kerb (road beyond), m
+  double path_half_width_m = 1.3;  // park: half width of the gravel path, m
   explicit World(const SceneConfig& c) : config(c), traj(c) {}
 };
 
