@@ -593,9 +593,14 @@ struct Renderer::Impl {
         break;
       }
       case Material::kFoliage: {
-        // Leaf clusters with dark gaps between them, at two scales.
-        const float lf = tfbm(X + 0.5f * Z, Y - 0.3f * Z, ts, 0.6f, 4, fp, 0.6f) +
-                         0.8f * tfbm(Z + 0.4f * X, Y + 0.2f * X, ts + 5, 0.15f, 2, fp);
+        // Leaf clusters with dark gaps between them: tri-planar noise (blended by the normal,
+        // so no stripes where a single planar projection would be stretched).
+        const float ax = std::fabs(nx), ay = std::fabs(ny), az = std::fabs(nz);
+        const float wsum = 1.f / (ax + ay + az + 1e-6f);
+        const float lf =
+            (ay * tfbm(X, Z, ts, 0.5f, 4, fp, 0.6f) + ax * tfbm(Y, Z, ts + 7, 0.5f, 4, fp, 0.6f) +
+             az * tfbm(X, Y, ts + 13, 0.5f, 4, fp, 0.6f)) *
+            wsum;
         alb = alb * (0.25f + 1.5f * smooth01(0.5f + 2.2f * lf));
         break;
       }
