@@ -1,9 +1,14 @@
 // Benchmark of the edge stage (EdgeDetector::detect) on a textured synthetic frame, single
 // thread. Prints the time per frame and, as counters, the per-sub-stage ms from stats()
-// averaged over the timed iterations. Run: bench_edges [--benchmark_repetitions=5]
+// (blur = both Gaussians + DoG, zc = prefilter + zero crossings + histogram, link =
+// linking incl. lazy weak points + chains + filter + controller, label = 2D wire label),
+// mean and minimum over the timed iterations, and the point counts.
+// Run: bench_edges [--benchmark_repetitions=3]
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "../test/core/edges/synthetic.h"
 #include "thin_wire_vo/core/edges/edge_detector.h"
@@ -17,22 +22,26 @@ void BM_EdgeDetect(benchmark::State& state) {
   twv::EdgeDetector det;
   twv::EdgeMap map;
   for (int i = 0; i < 10; ++i) det.detect(img, map);  // settle the threshold controller
-  double dog = 0, detect = 0, link = 0, label = 0;
+  // Per-stage wall-clock ms from stats(): the mean, and the minimum over the iterations
+  // (the minimum is the least disturbed by other processes on a shared machine).
+  double sum[5] = {0, 0, 0, 0, 0}, mn[5] = {1e9, 1e9, 1e9, 1e9, 1e9};
   for (auto _ : state) {
     det.detect(img, map);
     benchmark::DoNotOptimize(map.points.data());
     const twv::EdgeStats& s = det.stats();
-    dog += s.dog_ms;
-    detect += s.detect_ms;
-    link += s.link_ms;
-    label += s.label_ms;
+    const double v[5] = {s.dog_ms, s.detect_ms, s.link_ms, s.label_ms, s.total_ms};
+    for (int k = 0; k < 5; ++k) {
+      sum[k] += v[k];
+      mn[k] = std::min(mn[k], v[k]);
+    }
   }
   const double n = static_cast<double>(state.iterations());
   const twv::EdgeStats& s = det.stats();
-  state.counters["dog_ms"] = dog / n;
-  state.counters["zc_ms"] = detect / n;
-  state.counters["link_ms"] = link / n;
-  state.counters["label_ms"] = label / n;
+  const char* names[5] = {"blur", "zc", "link", "label", "total"};
+  for (int k = 0; k < 5; ++k) {
+    state.counters[std::string(names[k]) + "_ms"] = sum[k] / n;
+    state.counters[std::string(names[k]) + "_min_ms"] = mn[k];
+  }
   state.counters["prefiltered"] = s.prefiltered;
   state.counters["candidates"] = s.candidates;
   state.counters["raw_pts"] = s.raw_points;
