@@ -23,7 +23,8 @@ const char* kUsage =
     "  --json         output JSON (default OUT/eval.json)\n"
     "  --plots        folder for topview.png and alert_timeline.png\n"
     "  --gt-body-to-cam  EuRoC sensor.yaml whose T_BS turns body (IMU) ground truth into\n"
-    "                 camera poses (EuRoC groundtruth is of the body; synth_walk's is of the camera)\n"
+    "                 camera poses (EuRoC groundtruth is of the body; synth_walk's is of the "
+    "camera)\n"
     "  --set          override a scoring parameter (see --list-params)\n"
     "  --list-params  print the scoring parameters and their defaults\n"
     "  --quiet        no table on stdout\n"
@@ -101,7 +102,8 @@ int main(int argc, char** argv) {
       return die("unknown argument '" + a + "' (see --help)");
     }
   }
-  if (gt_path.empty() || run_dir.empty()) return die("--groundtruth and --run are required (see --help)");
+  if (gt_path.empty() || run_dir.empty())
+    return die("--groundtruth and --run are required (see --help)");
   if (json_path.empty()) json_path = run_dir + "/eval.json";
 
   try {
@@ -113,7 +115,8 @@ int main(int argc, char** argv) {
       Eigen::Isometry3d T_body_cam;
       if (!loadEurocTBS(tbs_path, &T_body_cam, &err)) return die(err);
       applyBodyToCamera(T_body_cam, &in.gt);
-      load_notes.push_back("ground truth moved from the body to the camera with T_BS of " + tbs_path);
+      load_notes.push_back("ground truth moved from the body to the camera with T_BS of " +
+                           tbs_path);
     }
     if (!loadRun(run_dir, &in, &load_notes, &err)) return die(err);
 
@@ -132,7 +135,8 @@ int main(int argc, char** argv) {
       if (ec) return die("cannot create " + plots_dir + ": " + ec.message());
       const std::string top = plots_dir + "/topview.png", tl = plots_dir + "/alert_timeline.png";
       if (!cv::imwrite(top, plotTopView(in, rep))) return die("cannot write " + top);
-      if (!cv::imwrite(tl, plotAlertTimeline(in, rep, params.wire))) return die("cannot write " + tl);
+      if (!cv::imwrite(tl, plotAlertTimeline(in, rep, params.wire)))
+        return die("cannot write " + tl);
     }
     if (!quiet) {
       std::cout << reportToTable(rep);

@@ -59,10 +59,14 @@ class Json {
     prefix(key);
     out_ << '"';
     for (char c : s) {
-      if (c == '"' || c == '\\') out_ << '\\' << c;
-      else if (c == '\n') out_ << "\\n";
-      else if (static_cast<unsigned char>(c) < 0x20) out_ << ' ';
-      else out_ << c;
+      if (c == '"' || c == '\\')
+        out_ << '\\' << c;
+      else if (c == '\n')
+        out_ << "\\n";
+      else if (static_cast<unsigned char>(c) < 0x20)
+        out_ << ' ';
+      else
+        out_ << c;
     }
     out_ << '"';
     return *this;
@@ -77,9 +81,7 @@ class Json {
     first_ = true;
     return *this;
   }
-  void newline() {
-    out_ << '\n' << std::string(2 * stack_.size(), ' ');
-  }
+  void newline() { out_ << '\n' << std::string(2 * stack_.size(), ' '); }
   void prefix(const char* key) {
     if (!stack_.empty()) {
       if (!first_) out_ << ',';
@@ -154,7 +156,8 @@ EvalReport evaluateRun(const EvalInput& in_const, const EvalParams& params) {
   const double gt_period = medianPeriod(stampsOf(in.gt));
   auto inSpan = [&](double t) { return t >= r.t_begin - tol && t <= r.t_end + tol; };
   if (!in.gt_frame_stamps.empty()) {
-    r.frames = static_cast<int>(std::count_if(in.gt_frame_stamps.begin(), in.gt_frame_stamps.end(), inSpan));
+    r.frames = static_cast<int>(
+        std::count_if(in.gt_frame_stamps.begin(), in.gt_frame_stamps.end(), inSpan));
   } else if (std::isfinite(gt_period) && gt_period / r.frame_period_s > 0.75 &&
              gt_period / r.frame_period_s < 1.33) {
     r.frames = static_cast<int>(std::count_if(in.gt.begin(), in.gt.end(),
@@ -185,11 +188,12 @@ EvalReport evaluateRun(const EvalInput& in_const, const EvalParams& params) {
     std::sort(known.begin(), known.end());
     std::vector<char> mask(in.est.size(), 0);
     for (size_t i = 0; i < in.est.size(); ++i) {
-      auto it = std::lower_bound(known.begin(), known.end(), std::make_pair(in.est[i].t - tol, false));
+      auto it =
+          std::lower_bound(known.begin(), known.end(), std::make_pair(in.est[i].t - tol, false));
       mask[i] = it != known.end() && std::abs(it->first - in.est[i].t) <= tol && it->second;
     }
-    r.traj.gravity_error_deg = gravityErrorDeg(in.est, in.gt, r.traj.pairs, &mask,
-                                               &r.traj.gravity_error_max_deg, &r.traj.gravity_pairs);
+    r.traj.gravity_error_deg = gravityErrorDeg(
+        in.est, in.gt, r.traj.pairs, &mask, &r.traj.gravity_error_max_deg, &r.traj.gravity_pairs);
     r.gravity_source = "frames with gravity_known = 1 (timing.csv)";
     if (r.traj.gravity_pairs == 0 && r.traj.associated > 0)
       r.notes.push_back("the run never reports gravity_known: gravity_error_deg is null");
@@ -213,8 +217,10 @@ EvalReport evaluateRun(const EvalInput& in_const, const EvalParams& params) {
       r.timing_median_ms.emplace_back(name, median(in.timing.values(static_cast<int>(c))));
     }
     const double total = median(in.timing.values(in.timing.column("total_ms")));
-    if (total > 0) r.fps_median = 1000.0 / total;
-    else r.notes.push_back("timing.csv has no total_ms column: fps_median is null");
+    if (total > 0)
+      r.fps_median = 1000.0 / total;
+    else
+      r.notes.push_back("timing.csv has no total_ms column: fps_median is null");
   }
 
   // Wires.
@@ -261,15 +267,21 @@ std::string reportToJson(const EvalReport& r) {
   j.num("scale_error_percent", t.scale_error_percent);
   j.num("rpe_1s_trans_percent", t.rpe_trans_percent).num("rpe_1s_trans_m", t.rpe_trans_m);
   j.num("rpe_1s_rot_deg", t.rpe_rot_deg).integer("rpe_pairs", t.rpe_pairs);
-  j.num("gravity_error_deg", t.gravity_error_deg).num("gravity_error_max_deg", t.gravity_error_max_deg);
+  j.num("gravity_error_deg", t.gravity_error_deg)
+      .num("gravity_error_max_deg", t.gravity_error_max_deg);
   j.integer("gravity_pairs", t.gravity_pairs);
-  if (hw) j.integer("hazard_wires", w.hazard_wires);
-  else j.num("hazard_wires", kNaN);
-  j.num("wire_recall", hw ? w.wire_recall : kNaN).num("wire_recall_2s", hw ? w.wire_recall_2s : kNaN);
+  if (hw)
+    j.integer("hazard_wires", w.hazard_wires);
+  else
+    j.num("hazard_wires", kNaN);
+  j.num("wire_recall", hw ? w.wire_recall : kNaN)
+      .num("wire_recall_2s", hw ? w.wire_recall_2s : kNaN);
   j.integer("hazard_detected", w.detected).integer("hazard_detected_2s", w.detected_2s);
   j.num("mean_lead_time_s", hw ? w.mean_lead_time_s : kNaN);
-  if (hw) j.integer("false_alert_events", w.false_alert_events);
-  else j.num("false_alert_events", kNaN);
+  if (hw)
+    j.integer("false_alert_events", w.false_alert_events);
+  else
+    j.num("false_alert_events", kNaN);
   j.num("false_alerts_per_10min", hw ? w.false_alerts_per_10min : kNaN);
   j.num("distance_error_median_percent", hw ? w.distance_error_median_percent : kNaN);
   j.num("distance_bias_median_percent", hw ? w.distance_bias_median_percent : kNaN);
@@ -291,7 +303,8 @@ std::string reportToJson(const EvalReport& r) {
     j.beginObject();
     j.integer("id", x.id).num("diameter_m", x.diameter_m).str("level", wireLevelName(x.level));
     j.boolean("hazard", x.hazard).boolean("counted", x.counted);
-    j.num("contact_time_s", x.contact_time_s, 15).num("gt_crossing_time_s", x.gt_crossing_time_s, 15);
+    j.num("contact_time_s", x.contact_time_s, 15)
+        .num("gt_crossing_time_s", x.gt_crossing_time_s, 15);
     j.boolean("detected", x.detected).num("first_alert_t", x.first_alert_t, 15);
     j.num("lead_time_s", x.lead_time_s).integer("associated_rows", x.associated_rows);
     j.integer("level_correct_rows", x.level_correct_rows);

@@ -42,9 +42,7 @@ bool fail(std::string* error, const std::string& msg) {
   return false;
 }
 
-std::string where(const std::string& path, int line) {
-  return path + ":" + std::to_string(line);
-}
+std::string where(const std::string& path, int line) { return path + ":" + std::to_string(line); }
 
 }  // namespace
 
@@ -118,8 +116,8 @@ bool readAlertsCsv(const std::string& path, std::vector<AlertRow>* out, std::str
     if (trim(line).empty() || trim(line)[0] == '#') continue;
     const auto cells = splitCsv(trim(line));
     if (cells.size() < header.size())
-      return fail(error, where(path, n) + ": " + std::to_string(cells.size()) + " columns, header has " +
-                             std::to_string(header.size()));
+      return fail(error, where(path, n) + ": " + std::to_string(cells.size()) +
+                             " columns, header has " + std::to_string(header.size()));
     auto num = [&](int c, double* v) { return c < 0 || parseDouble(cells[c], v); };
     AlertRow a;
     double id = 0, level = 0;
@@ -169,8 +167,8 @@ bool readTimingCsv(const std::string& path, TimingTable* out, std::string* error
     if (trim(line).empty() || trim(line)[0] == '#') continue;
     const auto cells = splitCsv(trim(line));
     if (cells.size() != out->columns.size())
-      return fail(error, where(path, n) + ": " + std::to_string(cells.size()) + " columns, header has " +
-                             std::to_string(out->columns.size()));
+      return fail(error, where(path, n) + ": " + std::to_string(cells.size()) +
+                             " columns, header has " + std::to_string(out->columns.size()));
     std::vector<double> row(cells.size(), kNaN);
     for (size_t c = 0; c < cells.size(); ++c)
       if (!cells[c].empty() && !parseDouble(cells[c], &row[c]))

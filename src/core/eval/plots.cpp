@@ -18,19 +18,25 @@ const int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 cv::Scalar levelColour(WireLevel l) {
   switch (l) {
-    case WireLevel::kHead: return {40, 40, 220};
-    case WireLevel::kTorso: return {0, 140, 255};
-    case WireLevel::kOverhead: return {150, 150, 150};
-    case WireLevel::kLow: return {40, 90, 140};
-    case WireLevel::kSide: return {170, 60, 170};
-    default: return {100, 100, 100};
+    case WireLevel::kHead:
+      return {40, 40, 220};
+    case WireLevel::kTorso:
+      return {0, 140, 255};
+    case WireLevel::kOverhead:
+      return {150, 150, 150};
+    case WireLevel::kLow:
+      return {40, 90, 140};
+    case WireLevel::kSide:
+      return {170, 60, 170};
+    default:
+      return {100, 100, 100};
   }
 }
 
 // Distinct colours for hazard wires in the timeline (two wires may share a level).
 cv::Scalar wireColour(int k) {
-  static const cv::Scalar p[] = {{40, 40, 220},  {0, 140, 255}, {170, 60, 170}, {160, 140, 0},
-                                 {40, 150, 40},  {200, 90, 0},  {0, 200, 200},  {120, 60, 20}};
+  static const cv::Scalar p[] = {{40, 40, 220}, {0, 140, 255}, {170, 60, 170}, {160, 140, 0},
+                                 {40, 150, 40}, {200, 90, 0},  {0, 200, 200},  {120, 60, 20}};
   return p[k % 8];
 }
 
@@ -49,8 +55,8 @@ double niceStep(double range, int target) {
 }
 
 struct Axes {
-  cv::Rect area;  // plot area in the image, px
-  double x0, x1, y0, y1;  // data range
+  cv::Rect area;                             // plot area in the image, px
+  double x0, x1, y0, y1;                     // data range
   cv::Point map(double x, double y) const {  // data -> pixel relative to area (y up)
     return {static_cast<int>(std::lround((x - x0) / (x1 - x0) * area.width)),
             static_cast<int>(std::lround((y1 - y) / (y1 - y0) * area.height))};
@@ -133,10 +139,14 @@ struct Legend {
 };
 
 auto lineSwatch(cv::Scalar c, int thick) {
-  return [c, thick](cv::Mat& m, cv::Point p) { cv::line(m, p, p + cv::Point(26, 0), c, thick, cv::LINE_AA); };
+  return [c, thick](cv::Mat& m, cv::Point p) {
+    cv::line(m, p, p + cv::Point(26, 0), c, thick, cv::LINE_AA);
+  };
 }
 auto dotSwatch(cv::Scalar c) {
-  return [c](cv::Mat& m, cv::Point p) { cv::circle(m, p + cv::Point(13, 0), 4, c, cv::FILLED, cv::LINE_AA); };
+  return [c](cv::Mat& m, cv::Point p) {
+    cv::circle(m, p + cv::Point(13, 0), 4, c, cv::FILLED, cv::LINE_AA);
+  };
 }
 auto crossSwatch(cv::Scalar c) {
   return [c](cv::Mat& m, cv::Point p) { drawCross(m, p + cv::Point(13, 0), 4, c, 2); };
@@ -158,20 +168,31 @@ cv::Mat plotTopView(const EvalInput& in, const EvalReport& r) {
   double xmin = 1e30, xmax = -1e30, ymin = 1e30, ymax = -1e30;
   for (const auto& p : in.gt) {
     if (p.t < r.t_begin - 1 || p.t > r.t_end + 1) continue;
-    xmin = std::min(xmin, p.p.x()); xmax = std::max(xmax, p.p.x());
-    ymin = std::min(ymin, p.p.y()); ymax = std::max(ymax, p.p.y());
+    xmin = std::min(xmin, p.p.x());
+    xmax = std::max(xmax, p.p.x());
+    ymin = std::min(ymin, p.p.y());
+    ymax = std::max(ymax, p.p.y());
   }
-  if (xmin > xmax) { xmin = xmax = in.gt.front().p.x(); ymin = ymax = in.gt.front().p.y(); }
+  if (xmin > xmax) {
+    xmin = xmax = in.gt.front().p.x();
+    ymin = ymax = in.gt.front().p.y();
+  }
   const double pad = std::max(2.0, 0.15 * std::max(xmax - xmin, ymax - ymin));
   const double lx0 = xmin - pad, lx1 = xmax + pad, ly0 = ymin - pad, ly1 = ymax + pad;
   auto grow = [&](const Eigen::Vector3d& q) {
     if (q.x() < lx0 || q.x() > lx1 || q.y() < ly0 || q.y() > ly1) return;
-    xmin = std::min(xmin, q.x()); xmax = std::max(xmax, q.x());
-    ymin = std::min(ymin, q.y()); ymax = std::max(ymax, q.y());
+    xmin = std::min(xmin, q.x());
+    xmax = std::max(xmax, q.x());
+    ymin = std::min(ymin, q.y());
+    ymax = std::max(ymax, q.y());
   };
-  for (const auto& w : in.wires) for (const auto& q : w.points_world) grow(q);
+  for (const auto& w : in.wires)
+    for (const auto& q : w.points_world) grow(q);
   for (const auto& q : r.traj.est_aligned) grow(q);
-  xmin -= 1; xmax += 1; ymin -= 1; ymax += 1;
+  xmin -= 1;
+  xmax += 1;
+  ymin -= 1;
+  ymax += 1;
 
   // Image height follows the data's aspect (a long straight walk gives a wide strip), but
   // leaves room for the legend.
@@ -183,14 +204,18 @@ cv::Mat plotTopView(const EvalInput& in, const EvalReport& r) {
   // Equal aspect: widen the tighter data range.
   const double ppm = std::min(ax.area.width / (xmax - xmin), ax.area.height / (ymax - ymin));
   const double cx = 0.5 * (xmin + xmax), cy = 0.5 * (ymin + ymax);
-  ax.x0 = cx - 0.5 * ax.area.width / ppm; ax.x1 = cx + 0.5 * ax.area.width / ppm;
-  ax.y0 = cy - 0.5 * ax.area.height / ppm; ax.y1 = cy + 0.5 * ax.area.height / ppm;
+  ax.x0 = cx - 0.5 * ax.area.width / ppm;
+  ax.x1 = cx + 0.5 * ax.area.width / ppm;
+  ax.y0 = cy - 0.5 * ax.area.height / ppm;
+  ax.y1 = cy + 0.5 * ax.area.height / ppm;
 
   std::string title = "Top view (world x-y)  GT vs ";
   title += r.traj.sim3_valid ? "Sim3" : "SE3";
   title += "-aligned estimate";
-  if (std::isfinite(r.traj.ate_sim3_rmse_m)) title += ", ATE " + num(r.traj.ate_sim3_rmse_m, 3) + " m";
-  else if (std::isfinite(r.traj.ate_se3_rmse_m)) title += ", ATE(SE3) " + num(r.traj.ate_se3_rmse_m, 3) + " m";
+  if (std::isfinite(r.traj.ate_sim3_rmse_m))
+    title += ", ATE " + num(r.traj.ate_sim3_rmse_m, 3) + " m";
+  else if (std::isfinite(r.traj.ate_se3_rmse_m))
+    title += ", ATE(SE3) " + num(r.traj.ate_se3_rmse_m, 3) + " m";
   drawAxes(img, ax, "x [m]", "y [m]", title);
   cv::Mat roi = img(ax.area);
 
@@ -246,12 +271,17 @@ cv::Mat plotTopView(const EvalInput& in, const EvalReport& r) {
                       WireLevel::kSide}) {
     bool have = false, hazard = false;
     for (const auto& w : in.wires)
-      if (w.level == l) { have = true; hazard |= w.hazard; }
+      if (w.level == l) {
+        have = true;
+        hazard |= w.hazard;
+      }
     if (have)
       lg.items.push_back({lineSwatch(levelColour(l), hazard ? 3 : 1),
                           std::string("wire ") + wireLevelName(l) + (hazard ? " (hazard)" : "")});
   }
-  if (any_true) lg.items.push_back({dotSwatch(levelColour(WireLevel::kHead)), "alert, associated (wire colour)"});
+  if (any_true)
+    lg.items.push_back(
+        {dotSwatch(levelColour(WireLevel::kHead)), "alert, associated (wire colour)"});
   if (any_false) lg.items.push_back({crossSwatch(kBlack), "false alert"});
   lg.draw(img, ax.area.tl() + cv::Point(10, 10));
   return img;
@@ -282,7 +312,10 @@ cv::Mat plotAlertTimeline(const EvalInput& in, const EvalReport& r, const WireEv
 
   Axes ax;
   ax.area = cv::Rect(80, 50, W - 80 - 30, H - 50 - 60);
-  ax.x0 = 0; ax.x1 = dur; ax.y0 = 0; ax.y1 = dmax;
+  ax.x0 = 0;
+  ax.x1 = dur;
+  ax.y0 = 0;
+  ax.y1 = dmax;
   std::string title = "Alert timeline: reported distance vs time";
   if (r.have_wires && std::isfinite(r.wires.wire_recall_2s))
     title += "  (recall_2s " + num(r.wires.wire_recall_2s, 2) + ", false events " +
@@ -301,8 +334,9 @@ cv::Mat plotAlertTimeline(const EvalInput& in, const EvalReport& r, const WireEv
       // Shade the last recall_lead_s before contact: an alert must start left of this band.
       const int xa = ax.map(w.contact_time_s - params.recall_lead_s - t0, 0).x;
       const int xb = ax.map(w.contact_time_s - t0, 0).x;
-      cv::Mat band = roi(cv::Rect(cv::Point(std::max(0, xa), 0), cv::Point(std::min(roi.cols, xb), roi.rows)) &
-                         cv::Rect(0, 0, roi.cols, roi.rows));
+      cv::Mat band =
+          roi(cv::Rect(cv::Point(std::max(0, xa), 0), cv::Point(std::min(roi.cols, xb), roi.rows)) &
+              cv::Rect(0, 0, roi.cols, roi.rows));
       if (!band.empty()) {
         cv::Mat tint(band.size(), band.type(), c);
         cv::addWeighted(band, 0.9, tint, 0.1, 0, band);
@@ -339,7 +373,8 @@ cv::Mat plotAlertTimeline(const EvalInput& in, const EvalReport& r, const WireEv
     lg.items.push_back({dotSwatch(wireColour(0)), "alert associated (wire colour)"});
   if (any_false) lg.items.push_back({crossSwatch(kBlack), "false alert"});
   lg.items.push_back({[](cv::Mat& m, cv::Point p) {
-                        for (int y = -8; y < 8; y += 6) cv::line(m, p + cv::Point(13, y), p + cv::Point(13, y + 3), kAxis, 2);
+                        for (int y = -8; y < 8; y += 6)
+                          cv::line(m, p + cv::Point(13, y), p + cv::Point(13, y + 3), kAxis, 2);
                       },
                       "contact; tinted: last " + num(params.recall_lead_s, 1) + " s before it"});
   if (in.alerts.empty()) text(roi, "no alerts in this run", {20, roi.rows - 20}, 0.6, kAxis);

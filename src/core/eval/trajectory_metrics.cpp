@@ -93,8 +93,9 @@ std::vector<PosePair> associateByTime(const Trajectory& est, const Trajectory& g
     owner[best] = static_cast<int>(pairs.size());
     pairs.push_back({static_cast<int>(i), best});
   }
-  pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [](const PosePair& p) { return p.est < 0; }),
-              pairs.end());
+  pairs.erase(
+      std::remove_if(pairs.begin(), pairs.end(), [](const PosePair& p) { return p.est < 0; }),
+      pairs.end());
   return pairs;
 }
 
@@ -129,12 +130,14 @@ double pathLength(const Trajectory& traj, double t0, double t1) {
   return len;
 }
 
-double gravityErrorDeg(const Trajectory& est, const Trajectory& gt, const std::vector<PosePair>& pairs,
-                       const std::vector<char>* est_mask, double* max_deg, int* n) {
+double gravityErrorDeg(const Trajectory& est, const Trajectory& gt,
+                       const std::vector<PosePair>& pairs, const std::vector<char>* est_mask,
+                       double* max_deg, int* n) {
   double sum = 0, mx = 0;
   int used = 0;
   for (const auto& pr : pairs) {
-    if (est_mask && (pr.est >= static_cast<int>(est_mask->size()) || !(*est_mask)[pr.est])) continue;
+    if (est_mask && (pr.est >= static_cast<int>(est_mask->size()) || !(*est_mask)[pr.est]))
+      continue;
     // The fixed frame's up axis expressed in the camera, for both.
     const Eigen::Vector3d up_est = est[pr.est].q.conjugate() * Eigen::Vector3d::UnitZ();
     const Eigen::Vector3d up_gt = gt[pr.gt].q.conjugate() * Eigen::Vector3d::UnitZ();
@@ -167,8 +170,8 @@ TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajecto
   }
 
   // Gravity (tilt) error: needs no alignment since both fixed frames are meant to be z-up.
-  m.gravity_error_deg = gravityErrorDeg(est, gt, m.pairs, nullptr, &m.gravity_error_max_deg,
-                                        &m.gravity_pairs);
+  m.gravity_error_deg =
+      gravityErrorDeg(est, gt, m.pairs, nullptr, &m.gravity_error_max_deg, &m.gravity_pairs);
 
   // Rigid alignment.
   if (m.pairs.size() < 3 || !umeyamaAlign(src, dst, false, &m.T_gt_est_se3)) {

@@ -29,12 +29,18 @@ struct Candidate {
 
 const char* wireLevelName(WireLevel l) {
   switch (l) {
-    case WireLevel::kHead: return "head";
-    case WireLevel::kTorso: return "torso";
-    case WireLevel::kOverhead: return "overhead";
-    case WireLevel::kLow: return "low";
-    case WireLevel::kSide: return "side";
-    default: return "unknown";
+    case WireLevel::kHead:
+      return "head";
+    case WireLevel::kTorso:
+      return "torso";
+    case WireLevel::kOverhead:
+      return "overhead";
+    case WireLevel::kLow:
+      return "low";
+    case WireLevel::kSide:
+      return "side";
+    default:
+      return "unknown";
   }
 }
 

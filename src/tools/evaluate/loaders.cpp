@@ -22,7 +22,8 @@ std::string dirOf(const std::string& path) {
 }
 
 bool endsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 }  // namespace
@@ -36,7 +37,8 @@ bool loadEurocTBS(const std::string& path, Eigen::Isometry3d* T, std::string* er
     if (line.rfind("%YAML", 0) != 0) text << line << "\n";
   try {
     const YAML::Node n = YAML::Load(text.str())["T_BS"]["data"];
-    if (!n || !n.IsSequence() || n.size() != 16) return fail(error, path + ": T_BS/data must have 16 numbers");
+    if (!n || !n.IsSequence() || n.size() != 16)
+      return fail(error, path + ": T_BS/data must have 16 numbers");
     Eigen::Matrix4d M;
     for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = n[i].as<double>();
     const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
@@ -84,13 +86,16 @@ bool loadWiresYaml(const std::string& path, std::vector<GtWire>* wires, std::str
       w.hazard = n["hazard"].as<bool>();
       const std::string level = n["level"].as<std::string>();
       w.level = parseWireLevel(level);
-      if (w.level == WireLevel::kUnknown) return fail(error, where + ": unknown level '" + level + "'");
+      if (w.level == WireLevel::kUnknown)
+        return fail(error, where + ": unknown level '" + level + "'");
       const YAML::Node ct = n["contact_time_s"];
       w.contact_time_s = (!ct || ct.IsNull()) ? kNaN : ct.as<double>();
       const YAML::Node pts = n["points"];
-      if (!pts || !pts.IsSequence()) return fail(error, where + ": 'points' must be a list of [x, y, z]");
+      if (!pts || !pts.IsSequence())
+        return fail(error, where + ": 'points' must be a list of [x, y, z]");
       for (const YAML::Node& p : pts) {
-        if (!p.IsSequence() || p.size() != 3) return fail(error, where + ": a point is not [x, y, z]");
+        if (!p.IsSequence() || p.size() != 3)
+          return fail(error, where + ": a point is not [x, y, z]");
         const Eigen::Vector3d q(p[0].as<double>(), p[1].as<double>(), p[2].as<double>());
         if (!q.allFinite()) return fail(error, where + ": non-finite point");
         w.points_world.push_back(q);
@@ -147,7 +152,8 @@ bool loadRun(const std::string& dir, EvalInput* in, std::vector<std::string>* no
     try {
       const YAML::Node s = YAML::LoadFile(summary);  // JSON is read as YAML flow style
       if (s.IsMap()) {
-        if (s["frames_total"] && s["frames_total"].IsScalar()) in->frames_total = s["frames_total"].as<int>();
+        if (s["frames_total"] && s["frames_total"].IsScalar())
+          in->frames_total = s["frames_total"].as<int>();
         if (s["frames_tracked"] && s["frames_tracked"].IsScalar())
           in->frames_tracked = s["frames_tracked"].as<int>();
       }

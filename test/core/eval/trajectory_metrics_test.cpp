@@ -1,10 +1,10 @@
 // Trajectory metrics on constructed cases: identical trajectories, similarity copies,
 // timestamp association, RPE and gravity error with known answers.
+#include "thin_wire_vo/core/eval/trajectory_metrics.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "thin_wire_vo/core/eval/trajectory_metrics.h"
 
 namespace twv {
 namespace eval {
@@ -24,7 +24,8 @@ Trajectory makeWalk(int frames = 300, double fps = 30.0) {
                           1.4 + 0.03 * std::sin(2 * M_PI * 2.0 * s));
     // Optical frame: z forward along yaw, x right, y down.
     Eigen::Matrix3d R_world_cam;
-    const Eigen::Vector3d fwd(std::cos(yaw), std::sin(yaw), 0), left(-std::sin(yaw), std::cos(yaw), 0);
+    const Eigen::Vector3d fwd(std::cos(yaw), std::sin(yaw), 0),
+        left(-std::sin(yaw), std::cos(yaw), 0);
     R_world_cam.col(0) = -left;
     R_world_cam.col(1) = -Eigen::Vector3d::UnitZ();
     R_world_cam.col(2) = fwd;
@@ -112,7 +113,7 @@ TEST(TrajectoryMetrics, SimilarityCopyHasZeroSim3AteAndTheRightScaleError) {
   EXPECT_NEAR(m.ate_sim3_percent, 0.0, 1e-7);
   EXPECT_NEAR(m.scale_error_percent, -20.0, 1e-7);
   EXPECT_NEAR(m.T_gt_est_sim3.s, 1.25, 1e-9);
-  EXPECT_GT(m.ate_se3_rmse_m, 0.1);            // rigid alignment cannot absorb the scale
+  EXPECT_GT(m.ate_se3_rmse_m, 0.1);              // rigid alignment cannot absorb the scale
   EXPECT_NEAR(m.rpe_trans_percent, 20.0, 1e-6);  // relative motions 20 % short
   EXPECT_NEAR(m.rpe_rot_deg, 0.0, 1e-5);
   EXPECT_NEAR(m.gravity_error_deg, 0.0, 1e-5);  // rotation about z keeps the up axis
@@ -122,7 +123,8 @@ TEST(TrajectoryMetrics, SimilarityCopyHasZeroSim3AteAndTheRightScaleError) {
 
 TEST(TrajectoryMetrics, TiltedOdomGivesThatGravityError) {
   const Trajectory gt = makeWalk();
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(5.0 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(5.0 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
   const Trajectory est = transformed(gt, 1.0, R, Eigen::Vector3d::Zero());
   const TrajectoryMetrics m = computeTrajectoryMetrics(est, gt, 0.5 / 30, TrajectoryParams());
   EXPECT_NEAR(m.gravity_error_deg, 5.0, 1e-6);
@@ -135,8 +137,8 @@ TEST(TrajectoryMetrics, RpeMeasuresAConstantYawDrift) {
   Trajectory est = gt;
   // Heading error growing by 2 deg/s, applied about the camera's own y (vertical) axis.
   for (auto& p : est)
-    p.q = p.q * Eigen::Quaterniond(Eigen::AngleAxisd(2.0 * M_PI / 180 * (p.t - 100.0),
-                                                     Eigen::Vector3d::UnitY()));
+    p.q = p.q * Eigen::Quaterniond(
+                    Eigen::AngleAxisd(2.0 * M_PI / 180 * (p.t - 100.0), Eigen::Vector3d::UnitY()));
   const TrajectoryMetrics m = computeTrajectoryMetrics(est, gt, 0.5 / 30, TrajectoryParams());
   EXPECT_NEAR(m.rpe_rot_deg, 2.0, 1e-3);
   // Positions are untouched, but the motion seen from the (wrongly turned) first camera is

@@ -1,12 +1,13 @@
 // Wire-alert metrics on constructed walks: a known missed wire, known false alerts and the
 // merge gap, lead time and the 2 s recall boundary, the association gate, the track vote,
 // distance/level accuracy, and the corridor-crossing geometry.
+#include "thin_wire_vo/core/eval/wire_metrics.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "thin_wire_vo/core/eval/evaluation.h"
-#include "thin_wire_vo/core/eval/wire_metrics.h"
 
 namespace twv {
 namespace eval {
@@ -16,7 +17,8 @@ constexpr double kFps = 30.0;
 
 Eigen::Quaterniond lookingAlong(double yaw) {
   Eigen::Matrix3d R;
-  const Eigen::Vector3d fwd(std::cos(yaw), std::sin(yaw), 0), left(-std::sin(yaw), std::cos(yaw), 0);
+  const Eigen::Vector3d fwd(std::cos(yaw), std::sin(yaw), 0),
+      left(-std::sin(yaw), std::cos(yaw), 0);
   R.col(0) = -left;
   R.col(1) = -Eigen::Vector3d::UnitZ();
   R.col(2) = fwd;
@@ -53,7 +55,8 @@ GtWire crossWire(int id, double x, double z, WireLevel level, bool hazard, doubl
 // reported distance = factor * truth + offset.
 void addAlerts(std::vector<AlertRow>* rows, uint32_t id, int level, double ta, double tb,
                double x_wire, double factor = 1.0, double offset = 0.0) {
-  for (int k = static_cast<int>(std::ceil(ta * kFps - 1e-9)); k <= std::floor(tb * kFps + 1e-9); ++k) {
+  for (int k = static_cast<int>(std::ceil(ta * kFps - 1e-9)); k <= std::floor(tb * kFps + 1e-9);
+       ++k) {
     AlertRow a;
     a.t = k / kFps;
     a.id = id;
@@ -157,7 +160,7 @@ TEST(WireMetrics, GateAndPostContactGrace) {
     a.distance_m = d;
     alerts.push_back(a);
   };
-  add(1.0, 5.0 * 1.29);  // 29 % long at 5 m: inside max(1 m, 30 %)
+  add(1.0, 5.0 * 1.29);                                // 29 % long at 5 m: inside max(1 m, 30 %)
   add(1.0 + 1 / kFps, (6.0 - 1.0 - 1 / kFps) * 1.31);  // 31 % long: outside
   add(5.5, 0.5 + 0.99);  // 0.99 m off at 0.5 m: inside the 1 m absolute gate
   add(6.3, 0.0);         // just after contact, within the 0.5 s grace: associated
@@ -178,7 +181,7 @@ TEST(WireMetrics, TrackVoteResolvesTwoWiresInGate) {
   const std::vector<GtWire> wires = {crossWire(0, 6.0, 1.8, WireLevel::kHead, true, 6.0),
                                      crossWire(1, 6.8, 1.2, WireLevel::kTorso, true, 6.8)};
   std::vector<AlertRow> alerts;
-  addAlerts(&alerts, 5, 1, 3.0, 3.3, 6.8);             // exactly wire 1
+  addAlerts(&alerts, 5, 1, 3.0, 3.3, 6.8);              // exactly wire 1
   addAlerts(&alerts, 5, 1, 3.4, 3.55, 6.8, 1.0, -0.5);  // nearer wire 0 row by row
   const WireMetrics m = score(wires, alerts, gt);
   EXPECT_EQ(m.wires[0].associated_rows, 0);
@@ -195,7 +198,8 @@ TEST(WireMetrics, DistanceErrorBandAndLevelAccuracy) {
   const Trajectory gt = straightWalk(12.0);
   const std::vector<GtWire> wires = {crossWire(0, 9.0, 1.8, WireLevel::kHead, true, 9.0)};
   std::vector<AlertRow> alerts;
-  addAlerts(&alerts, 1, 1, 1.0, 2.0, 9.0, 1.2);  // GT 7-8 m: 20 % long, outside the band; torso (wrong)
+  addAlerts(&alerts, 1, 1, 1.0, 2.0, 9.0,
+            1.2);  // GT 7-8 m: 20 % long, outside the band; torso (wrong)
   addAlerts(&alerts, 1, 2, 3.0, 7.0, 9.0, 0.9);  // GT 2-6 m: 10 % short, head (right)
   const WireMetrics m = score(wires, alerts, gt);
   EXPECT_EQ(m.associated_rows, m.alert_rows);
@@ -223,7 +227,7 @@ TEST(WalkGeometry, ObliqueWireCurvedPathAndStandingFallback) {
   GtWire w;
   w.points_world = {{5, -2, 1.8}, {7, 2, 1.8}};  // crosses y = 0 at x = 6
   EXPECT_NEAR(geo.crossingDistanceAt(w, 1.0), 5.0, 1e-9);
-  EXPECT_NEAR(geo.crossingDistanceAt(w, 0.0), 6.0, 1e-9);  // one-sided window at the start
+  EXPECT_NEAR(geo.crossingDistanceAt(w, 0.0), 6.0, 1e-9);    // one-sided window at the start
   EXPECT_TRUE(std::isnan(geo.crossingDistanceAt(w, 10.0)));  // outside the GT
 
   // Wire ending inside the corridor (0.3 m left of the line): nearest vertex; 1.0 m: none.
@@ -268,7 +272,7 @@ TEST(EvaluateRun, RunSpanTrackedFractionAndRelativeContactTimes) {
   in.gt = straightWalk(12.0, 1.0, 1.7e9);  // absolute stamps
   for (const auto& p : in.gt) in.gt_frame_stamps.push_back(p.t);
   in.have_wires = true;
-  in.wires = {crossWire(0, 6.0, 1.8, WireLevel::kHead, true, 6.0)};  // relative to the start
+  in.wires = {crossWire(0, 6.0, 1.8, WireLevel::kHead, true, 6.0)};         // relative to the start
   for (size_t k = 0; k < in.gt.size(); k += 2) in.est.push_back(in.gt[k]);  // every other frame
   in.have_alerts = true;
   addAlerts(&in.alerts, 1, 2, 2.0, 5.0, 6.0);
@@ -289,11 +293,11 @@ TEST(EvaluateRun, RunSpanTrackedFractionAndRelativeContactTimes) {
   in.timing.columns = {"stamp", "total_ms"};
   for (int k = 0; k < 100; ++k) in.timing.rows.push_back({in.gt[k].t, k < 50 ? 10.0 : 30.0});
   const EvalReport r2 = evaluateRun(in, EvalParams());
-  EXPECT_DOUBLE_EQ(r2.tracked_fraction, 0.75);       // summary.json wins
-  EXPECT_NEAR(r2.duration_s, 99 / kFps, 1e-5);       // span from timing.csv stamps
+  EXPECT_DOUBLE_EQ(r2.tracked_fraction, 0.75);  // summary.json wins
+  EXPECT_NEAR(r2.duration_s, 99 / kFps, 1e-5);  // span from timing.csv stamps
   EXPECT_EQ(r2.frames, 100);
-  EXPECT_DOUBLE_EQ(r2.fps_median, 1000.0 / 20.0);    // median of 10 and 30 ms
-  EXPECT_EQ(r2.wires.hazard_wires, 0);               // contact at 6 s is after the 3.3 s run
+  EXPECT_DOUBLE_EQ(r2.fps_median, 1000.0 / 20.0);  // median of 10 and 30 ms
+  EXPECT_EQ(r2.wires.hazard_wires, 0);             // contact at 6 s is after the 3.3 s run
   const std::string json = reportToJson(r2);
   EXPECT_NE(json.find("\"wire_recall\": null"), std::string::npos);
   EXPECT_NE(json.find("\"fps_median\": 50"), std::string::npos);

@@ -16,17 +16,17 @@ namespace eval {
 
 struct EvalInput {
   // Ground truth.
-  Trajectory gt;                          // camera optical frame in world (z up)
-  std::vector<double> gt_frame_stamps;    // camera frame stamps (s), empty if unknown
-  bool have_wires = false;                // wires.yaml present (else wire metrics are null)
+  Trajectory gt;                        // camera optical frame in world (z up)
+  std::vector<double> gt_frame_stamps;  // camera frame stamps (s), empty if unknown
+  bool have_wires = false;              // wires.yaml present (else wire metrics are null)
   std::vector<GtWire> wires;
   // Run.
-  Trajectory est;                         // camera optical frame in odom
+  Trajectory est;  // camera optical frame in odom
   bool have_alerts = false;
   std::vector<AlertRow> alerts;
   bool have_timing = false;
   TimingTable timing;
-  int frames_total = -1;                  // from summary.json, -1 if absent
+  int frames_total = -1;  // from summary.json, -1 if absent
   int frames_tracked = -1;
 };
 
@@ -38,10 +38,10 @@ struct EvalParams {
 };
 
 struct EvalReport {
-  double t_begin = kNaN, t_end = kNaN;   // run span, s
+  double t_begin = kNaN, t_end = kNaN;  // run span, s
   double duration_s = kNaN;
   double frame_period_s = kNaN;
-  int frames = 0;                        // GT camera frames inside the run span
+  int frames = 0;  // GT camera frames inside the run span
   double tracked_fraction = kNaN;
   std::string span_source, tracked_source, gravity_source;
   TrajectoryMetrics traj;
@@ -49,7 +49,7 @@ struct EvalReport {
   WireMetrics wires;
   double fps_median = kNaN;
   std::vector<std::pair<std::string, double>> timing_median_ms;  // per timing.csv column
-  std::vector<std::string> notes;        // caveats found while scoring
+  std::vector<std::string> notes;                                // caveats found while scoring
 };
 
 // Never throws; degenerate inputs give NaN (JSON null) metrics and a note.

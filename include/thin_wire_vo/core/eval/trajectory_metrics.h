@@ -15,9 +15,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // One TUM row: camera optical frame in the trajectory's fixed frame (odom or world).
 struct StampedPose {
-  double t = 0.0;                                             // s
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();                // m
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();      // rotation fixed <- cam
+  double t = 0.0;                                         // s
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();            // m
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  // rotation fixed <- cam
 };
 using Trajectory = std::vector<StampedPose>;  // sorted by t
 
@@ -70,19 +70,19 @@ struct TrajectoryMetrics {
   int associated = 0;
   double path_length_m = kNaN;  // GT path over the associated span
   bool sim3_valid = false;
-  Sim3 T_gt_est_sim3;           // est -> GT similarity
-  Sim3 T_gt_est_se3;            // est -> GT rigid (s = 1)
+  Sim3 T_gt_est_sim3;  // est -> GT similarity
+  Sim3 T_gt_est_se3;   // est -> GT rigid (s = 1)
   double ate_sim3_rmse_m = kNaN;
   double ate_sim3_percent = kNaN;
   double ate_se3_rmse_m = kNaN;
   double scale_error_percent = kNaN;  // 100 (1/s - 1): > 0 means the estimate is too large
   int rpe_pairs = 0;
-  double rpe_trans_m = kNaN;          // mean |t_err| per delta, m
-  double rpe_trans_percent = kNaN;    // 100 sum|t_err| / sum|t_gt|
-  double rpe_rot_deg = kNaN;          // mean rotation angle of the error, deg
-  double gravity_error_deg = kNaN;    // mean angle between estimated and true up, in cam
+  double rpe_trans_m = kNaN;        // mean |t_err| per delta, m
+  double rpe_trans_percent = kNaN;  // 100 sum|t_err| / sum|t_gt|
+  double rpe_rot_deg = kNaN;        // mean rotation angle of the error, deg
+  double gravity_error_deg = kNaN;  // mean angle between estimated and true up, in cam
   double gravity_error_max_deg = kNaN;
-  int gravity_pairs = 0;              // pairs the gravity error is computed over
+  int gravity_pairs = 0;  // pairs the gravity error is computed over
   std::vector<PosePair> pairs;
   std::vector<Eigen::Vector3d> est_aligned;  // estimate positions in GT frame (Sim3, else SE3)
 };
@@ -90,8 +90,9 @@ struct TrajectoryMetrics {
 // Mean and max angle (deg) between the estimated and the true up axis seen from the camera,
 // over the associated pairs whose estimate index has est_mask[i] != 0 (all if no mask).
 // NaN if no pair qualifies; *n (optional) receives the number of pairs used.
-double gravityErrorDeg(const Trajectory& est, const Trajectory& gt, const std::vector<PosePair>& pairs,
-                       const std::vector<char>* est_mask, double* max_deg, int* n);
+double gravityErrorDeg(const Trajectory& est, const Trajectory& gt,
+                       const std::vector<PosePair>& pairs, const std::vector<char>* est_mask,
+                       double* max_deg, int* n);
 
 TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajectory& gt,
                                            double max_dt_s, const TrajectoryParams& params);

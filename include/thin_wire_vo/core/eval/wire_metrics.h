@@ -29,7 +29,7 @@ struct GtWire {
 
 // One row of alerts.csv.
 struct AlertRow {
-  double t = 0.0;  // s
+  double t = 0.0;   // s
   uint32_t id = 0;  // persistent track id
   int level = 0;    // 1 torso, 2 head
   double distance_m = kNaN;
@@ -59,7 +59,8 @@ struct WireEvalParams {
     v("min_walk_speed_mps", min_walk_speed_mps, "below it the camera heading is used (m/s)");
     v("dist_tol_abs_m", dist_tol_abs_m, "absolute distance gate of the association (m)");
     v("dist_tol_rel", dist_tol_rel, "relative distance gate of the association (fraction)");
-    v("post_contact_grace_s", post_contact_grace_s, "alerts after contact that still associate (s)");
+    v("post_contact_grace_s", post_contact_grace_s,
+      "alerts after contact that still associate (s)");
     v("false_merge_gap_s", false_merge_gap_s, "false-alert frames closer than this merge (s)");
     v("recall_lead_s", recall_lead_s, "lead time required by wire_recall_2s (s)");
     v("dist_err_min_m", dist_err_min_m, "lower GT distance of the distance error band (m)");
@@ -88,7 +89,7 @@ class WalkGeometry {
 };
 
 struct AlertAssociation {
-  int wire = -1;        // index into the wire list, -1 = not associated (false alert)
+  int wire = -1;                // index into the wire list, -1 = not associated (false alert)
   double gt_distance_m = kNaN;  // GT crossing distance of the associated wire at t
 };
 
@@ -97,7 +98,7 @@ struct WireResult {
   double diameter_m = kNaN;
   WireLevel level = WireLevel::kUnknown;
   bool hazard = false;
-  bool counted = false;   // hazard with a contact time inside the run: in the recall denominator
+  bool counted = false;  // hazard with a contact time inside the run: in the recall denominator
   double contact_time_s = kNaN;
   double gt_crossing_time_s = kNaN;  // first time the GT crossing distance reaches 0
   bool detected = false;
@@ -120,7 +121,7 @@ std::vector<FalseAlertEvent> groupFalseAlertFrames(const std::vector<double>& so
                                                    double merge_gap_s);
 
 struct WireMetrics {
-  int hazard_wires = 0;        // counted hazard wires
+  int hazard_wires = 0;  // counted hazard wires
   int detected = 0;
   int detected_2s = 0;
   double wire_recall = kNaN;
