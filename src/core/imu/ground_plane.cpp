@@ -21,12 +21,12 @@ struct Candidate {
 // height), iterated from (a0, c0); tilt limited to max_tilt (else horizontal). false if too
 // few inliers.
 bool fitPlane(const std::vector<Candidate>& cands, const Eigen::Vector2d& a0, double c0, double tol,
-              double max_tilt, int min_inliers, Eigen::Vector2d* a_out, double* c_out, int* n_in,
-              double* rms) {
+              double max_tilt, int min_inliers, int iterations, Eigen::Vector2d* a_out,
+              double* c_out, int* n_in, double* rms) {
   Eigen::Vector2d a = a0;
   double c = c0;
   int n = 0;
-  for (int it = 0; it < 4; ++it) {
+  for (int it = 0; it < iterations; ++it) {
     const double h = std::max(1e-12, -c);
     Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
     Eigen::Vector3d r = Eigen::Vector3d::Zero();
@@ -44,7 +44,8 @@ bool fitPlane(const std::vector<Candidate>& cands, const Eigen::Vector2d& a0, do
     }
     if (n < min_inliers || sw <= 0.0) return false;
     Eigen::Vector3d sol = N.ldlt().solve(r);
-    if (!sol.allFinite() || std::atan(sol.head<2>().norm()) > max_tilt) sol = Eigen::Vector3d(0, 0, swz / sw);
+    if (!sol.allFinite() || std::atan(sol.head<2>().norm()) > max_tilt)
+      sol = Eigen::Vector3d(0, 0, swz / sw);
     a = sol.head<2>();
     c = sol.z();
     if (c >= 0.0) return false;  // plane not below the camera
@@ -97,7 +98,7 @@ GroundEstimate GroundPlaneEstimator::estimateFrame(const std::vector<Eigen::Vect
 
   // 1. Candidates below the horizon, in camera-centred coordinates (h horizontal, z up).
   std::vector<Candidate> raw;
-  raw.reserve(pts.size() / 2);
+  raw.reserve(pts.size());
   for (size_t i = 0; i < pts.size(); ++i) {
     if (!pts[i].allFinite()) continue;
     const double w = use_w ? (*weights)[i] : 1.0;
@@ -126,15 +127,17 @@ GroundEstimate GroundPlaneEstimator::estimateFrame(const std::vector<Eigen::Vect
     int64_t key;
     size_t idx;
   };
-  std::vector<Acc> keys(raw.size());
+  std::vector<Acc> keys;
+  keys.reserve(raw.size());
   for (size_t i = 0; i < raw.size(); ++i) {
     const int64_t kx = static_cast<int64_t>(std::floor(raw[i].h.x() / vox)) & 0x1FFFFF;
     const int64_t ky = static_cast<int64_t>(std::floor(raw[i].h.y() / vox)) & 0x1FFFFF;
     const int64_t kz = static_cast<int64_t>(std::floor(raw[i].z / vox)) & 0x1FFFFF;
-    keys[i] = {(kx << 42) | (ky << 21) | kz, i};
+    keys.push_back({(kx << 42) | (ky << 21) | kz, i});
   }
   std::sort(keys.begin(), keys.end(), [](const Acc& a, const Acc& b) { return a.key < b.key; });
   std::vector<Candidate> cands;
+  cands.reserve(raw.size());
   for (size_t i = 0; i < keys.size();) {
     size_t j = i;
     Candidate c{Eigen::Vector2d::Zero(), 0.0, 0.0};
@@ -163,10 +166,19 @@ GroundEstimate GroundPlaneEstimator::estimateFrame(const std::vector<Eigen::Vect
   };
   std::vector<Hyp> hyps;
   const double tol = p_.inlier_rel;
+  // Hypotheses are scored on an even subsample of the voxels (voxels are already area units,
+  // so a subsample keeps the proportions); the refinement below uses all of them.
+  constexpr size_t kMaxScored = 600;
+  const size_t stride = std::max<size_t>(1, cands.size() / kMaxScored);
+  const double per_scored =
+      static_cast<double>(cands.size()) / ((cands.size() + stride - 1) / stride);
   auto support = [&](const Eigen::Vector2d& a, double c) {
     int n = 0;
-    for (const Candidate& q : cands) n += std::abs(q.z - (a.dot(q.h) + c)) <= tol * (-c);
-    return n;
+    for (size_t i = 0; i < cands.size(); i += stride) {
+      const Candidate& q = cands[i];
+      n += std::abs(q.z - (a.dot(q.h) + c)) <= tol * (-c);
+    }
+    return static_cast<int>(n * per_scored);
   };
   {
     const double bw = std::log1p(std::max(1e-4, p_.bin_rel));
@@ -189,7 +201,7 @@ GroundEstimate GroundPlaneEstimator::estimateFrame(const std::vector<Eigen::Vect
       if (smooth[b] > 0.0 && smooth[b] >= l && smooth[b] > r) peaks.push_back(b);
     }
     std::sort(peaks.begin(), peaks.end(), [&](int x, int y) { return smooth[x] > smooth[y]; });
-    for (size_t k = 0; k < peaks.size() && k < 5; ++k) {
+    for (size_t k = 0; k < peaks.size() && k < 4; ++k) {
       const double c = -std::exp(lmin + (peaks[k] - 0.5) * bw);
       hyps.push_back({Eigen::Vector2d::Zero(), c, support(Eigen::Vector2d::Zero(), c)});
     }
@@ -203,7 +215,8 @@ GroundEstimate GroundPlaneEstimator::estimateFrame(const std::vector<Eigen::Vect
       const Candidate& A = cands[pick(rng)];
       const Candidate& B = cands[pick(rng)];
       const Candidate& C = cands[pick(rng)];
-      const Eigen::Vector3d pa(A.h.x(), A.h.y(), A.z), pb(B.h.x(), B.h.y(), B.z), pc(C.h.x(), C.h.y(), C.z);
+      const Eigen::Vector3d pa(A.h.x(), A.h.y(), A.z), pb(B.h.x(), B.h.y(), B.z),
+          pc(C.h.x(), C.h.y(), C.z);
       Eigen::Vector3d n = (pb - pa).cross(pc - pa);
       const double scale = std::max((pb - pa).squaredNorm(), (pc - pa).squaredNorm());
       if (n.norm() < 0.05 * scale || scale <= 0.0) continue;  // degenerate triangle
@@ -216,7 +229,8 @@ GroundEstimate GroundPlaneEstimator::estimateFrame(const std::vector<Eigen::Vect
       if (c >= 0.0) continue;
       ransac.push_back({a, c, support(a, c)});
     }
-    std::sort(ransac.begin(), ransac.end(), [](const Hyp& x, const Hyp& y) { return x.support > y.support; });
+    std::sort(ransac.begin(), ransac.end(),
+              [](const Hyp& x, const Hyp& y) { return x.support > y.support; });
     int kept = 0;
     for (const Hyp& h : ransac) {
       bool dup = false;
@@ -224,47 +238,62 @@ GroundEstimate GroundPlaneEstimator::estimateFrame(const std::vector<Eigen::Vect
         dup = dup || (std::abs(h.c - o.c) < tol * (-o.c) && (h.a - o.a).norm() < 0.02);
       if (dup) continue;
       hyps.push_back(h);
-      if (++kept >= 6) break;
+      if (++kept >= 4) break;
     }
   }
 
-  // 4. Refine every hypothesis and keep the best one that is a ground: enough area, not a line,
-  // and nothing (much) below it.
+  // 4. Refine the hypotheses, best supported first, and take the first that is a ground:
+  // enough area, not a line, and nothing (much) below it.
+  std::stable_sort(hyps.begin(), hyps.end(),
+                   [](const Hyp& x, const Hyp& y) { return x.support > y.support; });
   bool found = false;
   Eigen::Vector2d best_a;
   double best_c = 0.0, best_rms = 0.0;
   int best_n = -1;
   for (const Hyp& h0 : hyps) {
-    if (h0.support < p_.min_inliers) continue;
+    if (h0.support < p_.min_inliers / 2) continue;  // estimated on the subsample
     Eigen::Vector2d a = h0.a;
     double c = h0.c, rms = 0.0;
     int n_in = 0;
-    if (!fitPlane(cands, a, c, tol, max_tilt, p_.min_inliers, &a, &c, &n_in, &rms)) continue;
+    if (!fitPlane(cands, a, c, tol, max_tilt, p_.min_inliers, 3, &a, &c, &n_in, &rms)) continue;
     if (n_in < p_.min_inlier_fraction * out.candidates) continue;
     const double hgt = -c;
     int below = 0;
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    Eigen::Vector2d s1 = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d s2 = Eigen::Matrix2d::Zero();
     double sw = 0.0;
     for (const Candidate& q : cands) {
       const double res = q.z - (a.dot(q.h) + c);
       if (res < -2.0 * tol * hgt) ++below;
-      if (std::abs(res) <= tol * hgt) mean += q.h, sw += 1.0;
+      if (std::abs(res) <= tol * hgt) {
+        s1 += q.h;
+        s2 += q.h * q.h.transpose();
+        sw += 1.0;
+      }
     }
-    if (below > p_.max_below_fraction * n_in) continue;
-    mean /= sw;
-    Eigen::Matrix2d Cv = Eigen::Matrix2d::Zero();
-    for (const Candidate& q : cands)
-      if (std::abs(q.z - (a.dot(q.h) + c)) <= tol * hgt) Cv += (q.h - mean) * (q.h - mean).transpose();
-    Cv /= sw;
-    const double minor = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Cv).eigenvalues()(0)));
+    if (below > p_.max_below_fraction * n_in || sw < 2.0) continue;
+    const Eigen::Vector2d mean = s1 / sw;
+    const Eigen::Matrix2d Cv = s2 / sw - mean * mean.transpose();
+    const double minor = std::sqrt(
+        std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Cv).eigenvalues()(0)));
     if (minor < 0.1 * hgt) continue;  // a line (wire, kerb edge), not an area
-    if (n_in > best_n) {
-      found = true;
-      best_n = n_in;
-      best_a = a;
-      best_c = c;
-      best_rms = rms;
+    // Converge the accepted plane (a tilted ground drifts over several reweightings).
+    Eigen::Vector2d a2;
+    double c2, rms2;
+    int n2;
+    if (fitPlane(cands, a, c, tol, max_tilt, p_.min_inliers, 4, &a2, &c2, &n2, &rms2) &&
+        n2 >= n_in) {
+      a = a2;
+      c = c2;
+      n_in = n2;
+      rms = rms2;
     }
+    found = true;
+    best_n = n_in;
+    best_a = a;
+    best_c = c;
+    best_rms = rms;
+    break;
   }
   if (!found) return out;
 
@@ -281,12 +310,14 @@ GroundEstimate GroundPlaneEstimator::estimateFrame(const std::vector<Eigen::Vect
   return out;
 }
 
-const GroundEstimate& GroundPlaneEstimator::update(double t, const std::vector<Eigen::Vector3d>& pts,
+const GroundEstimate& GroundPlaneEstimator::update(double t,
+                                                   const std::vector<Eigen::Vector3d>& pts,
                                                    const Eigen::Vector3d& cam,
                                                    const std::vector<double>* weights,
                                                    const Eigen::Vector3d& up_in) {
   const GroundEstimate m = estimateFrame(pts, cam, weights, up_in);
-  const Eigen::Vector3d up = up_in.allFinite() && up_in.norm() > 1e-9 ? up_in.normalized() : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up =
+      up_in.allFinite() && up_in.norm() > 1e-9 ? up_in.normalized() : Eigen::Vector3d::UnitZ();
   const double dt = have_ ? std::max(0.0, t - t_last_) : 0.0;
   if (std::isfinite(t)) t_last_ = t;
   if (m.valid) {
@@ -337,9 +368,9 @@ const GroundEstimate& GroundPlaneEstimator::update(double t, const std::vector<E
   return filtered_;
 }
 
-void edgePointsToOdom(const EdgeMap& map, const CameraModel& cam, const Eigen::Isometry3d& T_odom_cam,
-                      int min_matches, double max_sigma_rel, std::vector<Eigen::Vector3d>* points,
-                      std::vector<double>* weights) {
+void edgePointsToOdom(const EdgeMap& map, const CameraModel& cam,
+                      const Eigen::Isometry3d& T_odom_cam, int min_matches, double max_sigma_rel,
+                      std::vector<Eigen::Vector3d>* points, std::vector<double>* weights) {
   points->clear();
   if (weights) weights->clear();
   if (!cam.valid()) return;

@@ -27,11 +27,16 @@ struct Knot {
 
 const char* toString(ImuDeltaStatus s) {
   switch (s) {
-    case ImuDeltaStatus::kOk: return "ok";
-    case ImuDeltaStatus::kBadInterval: return "bad interval";
-    case ImuDeltaStatus::kNoData: return "no IMU data for the interval start";
-    case ImuDeltaStatus::kPending: return "IMU data not yet received for the interval end";
-    case ImuDeltaStatus::kGap: return "gap in the IMU data";
+    case ImuDeltaStatus::kOk:
+      return "ok";
+    case ImuDeltaStatus::kBadInterval:
+      return "bad interval";
+    case ImuDeltaStatus::kNoData:
+      return "no IMU data for the interval start";
+    case ImuDeltaStatus::kPending:
+      return "IMU data not yet received for the interval end";
+    case ImuDeltaStatus::kGap:
+      return "gap in the IMU data";
   }
   return "?";
 }
@@ -140,7 +145,8 @@ ImuBuffer::Insert ImuBuffer::insert(const ImuSample& s) {
     auto it = std::lower_bound(buf_.begin(), buf_.end(), s.t,
                                [](const StoredImu& a, double t) { return a.s.t < t; });
     const bool dup_next = it != buf_.end() && it->s.t - s.t <= p_.duplicate_tolerance_s;
-    const bool dup_prev = it != buf_.begin() && s.t - std::prev(it)->s.t <= p_.duplicate_tolerance_s;
+    const bool dup_prev =
+        it != buf_.begin() && s.t - std::prev(it)->s.t <= p_.duplicate_tolerance_s;
     if (dup_next || dup_prev) {
       ++stats_.dropped_duplicate;
       return Insert::kDuplicate;
@@ -200,10 +206,10 @@ void ImuBuffer::trim() {
 std::pair<size_t, size_t> ImuBuffer::range(double t0_imu, double t1_imu) const {
   auto cmp_lo = [](const StoredImu& a, double t) { return a.s.t < t; };
   auto cmp_hi = [](double t, const StoredImu& a) { return t < a.s.t; };
-  const size_t first =
-      static_cast<size_t>(std::lower_bound(buf_.begin(), buf_.end(), t0_imu, cmp_lo) - buf_.begin());
-  const size_t last =
-      static_cast<size_t>(std::upper_bound(buf_.begin(), buf_.end(), t1_imu, cmp_hi) - buf_.begin());
+  const size_t first = static_cast<size_t>(
+      std::lower_bound(buf_.begin(), buf_.end(), t0_imu, cmp_lo) - buf_.begin());
+  const size_t last = static_cast<size_t>(
+      std::upper_bound(buf_.begin(), buf_.end(), t1_imu, cmp_hi) - buf_.begin());
   return {first, std::max(first, last)};
 }
 
@@ -268,11 +274,10 @@ ImuDelta ImuBuffer::integrateImuTime(double t0, double t1, const Eigen::Vector3d
   // Raw samples that shape the interval: from the last one at/before t0 to the first one
   // at/after t1 (clamped to the buffer when extrapolating).
   auto lb = [&](double t) {
-    return static_cast<size_t>(std::lower_bound(buf_.begin(), buf_.end(), t,
-                                                [](const StoredImu& a, double tt) {
-                                                  return a.s.t < tt;
-                                                }) -
-                               buf_.begin());
+    return static_cast<size_t>(
+        std::lower_bound(buf_.begin(), buf_.end(), t,
+                         [](const StoredImu& a, double tt) { return a.s.t < tt; }) -
+        buf_.begin());
   };
   size_t lo = lb(t0);
   if (lo == buf_.size() || (buf_[lo].s.t > t0 && lo > 0)) lo = lo == 0 ? 0 : lo - 1;
@@ -319,7 +324,8 @@ ImuDelta ImuBuffer::integrateImuTime(double t0, double t1, const Eigen::Vector3d
     const Eigen::Matrix3d E = expSO3(phi);
     const Eigen::Matrix3d R_a = d.dR;
     const Eigen::Matrix3d R_b = d.dR * E;
-    const Eigen::Vector3d acc = 0.5 * (R_a * (prev.accel - bias_accel) + R_b * (next.accel - bias_accel));
+    const Eigen::Vector3d acc =
+        0.5 * (R_a * (prev.accel - bias_accel) + R_b * (next.accel - bias_accel));
     const Eigen::Matrix3d dacc_dba = -0.5 * (R_a + R_b);
     d.dp += d.dv * dt + 0.5 * acc * dt * dt;
     d.J_p_ba += d.J_v_ba * dt + 0.5 * dacc_dba * dt * dt;

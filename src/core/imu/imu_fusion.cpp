@@ -18,7 +18,14 @@ constexpr double kStillMaxVisualRateRadps = 0.02;
 }  // namespace
 
 ImuFusion::ImuFusion(const ImuParams& imu, const GroundParams& ground, const ImuFusionOptions& opt)
-    : ip_(imu), gp_(ground), opt_(opt), buf_(imu), init_(imu), bias_(imu), scale_(imu), ground_(ground) {
+    : ip_(imu),
+      gp_(ground),
+      opt_(opt),
+      buf_(imu),
+      init_(imu),
+      bias_(imu),
+      scale_(imu),
+      ground_(ground) {
   Eigen::Isometry3d T;
   std::string err;
   if (parsePose(ip_.T_cam_imu, &T, &err)) {
@@ -106,8 +113,8 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
   if (opt_.use_imu && t - std::max(t_first_frame_, t_last_imu_seen_cam_) > opt_.no_imu_warning_s) {
     if (!st_.warning.empty()) st_.warning += "; ";
     st_.warning += buf_.empty() ? "use_imu is set but no IMU samples arrive: running visual-only"
-                                : std::string("IMU data do not cover the frames (") + toString(st_.last_delta) +
-                                      "): running visual-only";
+                                : std::string("IMU data do not cover the frames (") +
+                                      toString(st_.last_delta) + "): running visual-only";
   }
 
   // Initialisation (bias, gravity) and bias tracking.
@@ -116,7 +123,8 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     if (init_.update(buf_, &g)) {
       bias_.init(g.gyro_bias, std::max(1e-5, g.gyro_bias_sigma_radps));
       last_still_update_imu_ = g.t_imu;
-      if (have_interval) d = buf_.integrate(t_prev_, t, gyroBias(), Eigen::Vector3d::Zero());  // new bias
+      if (have_interval)
+        d = buf_.integrate(t_prev_, t, gyroBias(), Eigen::Vector3d::Zero());  // new bias
     }
   }
   if (have_interval) bias_.propagate(t - t_prev_);
@@ -166,7 +174,8 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     for (const auto& p : *points_vis) pts.push_back(R * p);
     const Eigen::Vector3d cam = R * T_vis_cam.translation();
     st_.ground = ground_.update(t, pts, cam, weights, up);
-    if (!st_.gravity_known && st_.ground.valid && st_.ground.inliers > 0 && st_.ground.confidence > 0.5)
+    if (!st_.gravity_known && st_.ground.valid && st_.ground.inliers > 0 &&
+        st_.ground.confidence > 0.5)
       up_vis_guess_ = st_.ground.normal_odom;  // better "up" for the next frame
   } else {
     st_.ground = ground_.current();
@@ -186,7 +195,8 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
 void ImuFusion::chooseScale() {
   const ScaleEstimate& is = st_.imu_scale;
   const GroundEstimate& g = st_.ground;
-  st_.scale_from_height = g.valid && g.camera_height_vis > 0.0 ? opt_.camera_height_m / g.camera_height_vis : kNan;
+  st_.scale_from_height =
+      g.valid && g.camera_height_vis > 0.0 ? opt_.camera_height_m / g.camera_height_vis : kNan;
   const bool have_h = std::isfinite(st_.scale_from_height);
   const double rel_h = opt_.camera_height_sigma_m / std::max(1e-3, opt_.camera_height_m);
   const double conf_h = have_h ? g.confidence * std::min(1.0, 0.03 / std::max(1e-6, rel_h)) : 0.0;
@@ -201,9 +211,10 @@ void ImuFusion::chooseScale() {
     if (!st_.scales_consistent && is.converged) {
       if (!st_.warning.empty()) st_.warning += "; ";
       char buf[160];
-      std::snprintf(buf, sizeof(buf),
-                    "camera-height scale is %.2fx the IMU scale: camera_height_m wrong or ground misdetected",
-                    st_.height_to_imu_ratio);
+      std::snprintf(
+          buf, sizeof(buf),
+          "camera-height scale is %.2fx the IMU scale: camera_height_m wrong or ground misdetected",
+          st_.height_to_imu_ratio);
       st_.warning += buf;
     }
   }

@@ -65,7 +65,8 @@ bool imuWindowStats(const ImuBuffer& buf, double t0_imu, double t1_imu, double b
     mg /= bg.size();
     ma /= ba.size();
     double sg = 0.0, sa = 0.0;
-    for (size_t k = 0; k < bg.size(); ++k) sg += (bg[k] - mg).squaredNorm(), sa += (ba[k] - ma).squaredNorm();
+    for (size_t k = 0; k < bg.size(); ++k)
+      sg += (bg[k] - mg).squaredNorm(), sa += (ba[k] - ma).squaredNorm();
     out->gyro_block_std_radps = std::sqrt(sg / (bg.size() - 1.0));
     out->accel_block_std_mps2 = std::sqrt(sa / (ba.size() - 1.0));
   }
@@ -106,7 +107,8 @@ bool ImuInitializer::update(const ImuBuffer& buf, GravityInit* out) {
 
   ImuWindowStats w;
   if (t_new - buf.oldestImu() >= 0.8 * p_.still_window_s &&
-      imuWindowStats(buf, t_new - p_.still_window_s, t_new, p_.still_block_s, &w) && isStill(w, p_, p_.still_window_s)) {
+      imuWindowStats(buf, t_new - p_.still_window_s, t_new, p_.still_block_s, &w) &&
+      isStill(w, p_, p_.still_window_s)) {
     result_.ok = true;
     result_.from_still = true;
     result_.t_imu = w.t1_imu;
@@ -123,7 +125,8 @@ bool ImuInitializer::update(const ImuBuffer& buf, GravityInit* out) {
   if (t_new - first_t_ < p_.init_timeout_s) return false;
   // Moving initialisation over the last init_timeout_s.
   const double t0 = std::max(buf.oldestImu(), t_new - p_.init_timeout_s);
-  const ImuDelta d = buf.integrateImuTime(t0, t_new, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const ImuDelta d =
+      buf.integrateImuTime(t0, t_new, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   if (!d.valid() || d.accel_saturated > 0 || d.dt_s < 0.5 * p_.init_timeout_s) return false;
   // dv = integral of R_0t f dt = R_0*(v1 - v0) - g_0 T; with the mean acceleration small,
   // dv/T is the specific force of rest ("up" times g) in the frame at t0.

@@ -67,7 +67,10 @@ int ScaleEstimator::findFrame(double t_target, int before) const {
   int lo = 0, hi = before;  // first with t >= target in [lo, hi)
   while (lo < hi) {
     const int mid = (lo + hi) / 2;
-    if (frames_[mid].t < t_target) lo = mid + 1; else hi = mid;
+    if (frames_[mid].t < t_target)
+      lo = mid + 1;
+    else
+      hi = mid;
   }
   int best = -1;
   double best_d = 1e300;
@@ -153,14 +156,15 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
     const Eigen::Vector3d lev = ((fk.l - fj.l) / dt2 - (fj.l - fi.l) / dt1) / Tm;
     const Eigen::Vector3d imu =
         (fi.R_odom_imu * dij.dv + fj.R_odom_imu * djk.dp / dt2 - fi.R_odom_imu * dij.dp / dt1) / Tm;
-    const Eigen::Matrix3d M =
-        (fi.R_odom_imu * dij.J_v_ba + fj.R_odom_imu * djk.J_p_ba / dt2 - fi.R_odom_imu * dij.J_p_ba / dt1) / Tm;
+    const Eigen::Matrix3d M = (fi.R_odom_imu * dij.J_v_ba + fj.R_odom_imu * djk.J_p_ba / dt2 -
+                               fi.R_odom_imu * dij.J_p_ba / dt1) /
+                              Tm;
     Row r;
-    r.b = g_odom_ + imu - lev;                       // m/s^2
+    r.b = g_odom_ + imu - lev;  // m/s^2
     r.A.col(0) = r.b;
     r.A.middleCols<3>(1) = M;
     r.A.rightCols<2>() = G;
-    r.vis = vis;                                     // visual units / s^2
+    r.vis = vis;  // visual units / s^2
     r.a_lin = r.b;
     if (est_.valid) r.a_lin += M * est_.accel_bias + G * est_.gravity_tilt_rad;
     rows.push_back(r);
@@ -169,7 +173,8 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
 
   // Excitation = spread of the linear acceleration about its running mean (constant terms such
   // as an unestimated bias or tilt are no excitation).
-  const Eigen::Vector3d acc_mean = acc_n_ > 0.0 ? Eigen::Vector3d(acc_sum_ / acc_n_) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d acc_mean =
+      acc_n_ > 0.0 ? Eigen::Vector3d(acc_sum_ / acc_n_) : Eigen::Vector3d::Zero();
   double acc2 = 0.0;
   for (const Row& r : rows) acc2 += (r.a_lin - acc_mean).squaredNorm();
   const bool excited = std::sqrt(acc2 / rows.size()) >= 0.5 * p_.scale_min_excitation_mps2;
@@ -252,12 +257,16 @@ void ScaleEstimator::solve() {
   const double inflation = std::max(1.0, chi2_red) * static_cast<double>(spans_.size());
   // Information of y in visual units is s^2 H; var(s) = s^4 var(1/s) = s^2 (H^-1)_00.
   const Mat cov = ldlt.solve(Mat::Identity());
-  est_.rel_sigma = positive ? std::sqrt(std::max(0.0, cov(0, 0) * inflation)) : std::numeric_limits<double>::infinity();
+  est_.rel_sigma = positive ? std::sqrt(std::max(0.0, cov(0, 0) * inflation))
+                            : std::numeric_limits<double>::infinity();
   est_.sigma = est_.rel_sigma * est_.scale;
   est_.excitation_mps2 =
-      acc_n_ > 0.0 ? std::sqrt(std::max(0.0, acc2_ / acc_n_ - (acc_sum_ / acc_n_).squaredNorm())) : 0.0;
-  est_.valid = positive && est_.excited_time_s >= p_.scale_min_time_s && est_.rel_sigma < kMaxValidRelSigma;
-  const double exc = std::min(1.0, est_.excitation_mps2 / std::max(1e-6, p_.scale_min_excitation_mps2));
+      acc_n_ > 0.0 ? std::sqrt(std::max(0.0, acc2_ / acc_n_ - (acc_sum_ / acc_n_).squaredNorm()))
+                   : 0.0;
+  est_.valid =
+      positive && est_.excited_time_s >= p_.scale_min_time_s && est_.rel_sigma < kMaxValidRelSigma;
+  const double exc =
+      std::min(1.0, est_.excitation_mps2 / std::max(1e-6, p_.scale_min_excitation_mps2));
   const double q = est_.rel_sigma / std::max(1e-6, p_.scale_target_rel_sigma);
   est_.confidence = est_.valid ? exc / (1.0 + q * q) : 0.0;
   est_.converged = est_.valid && est_.rel_sigma <= p_.scale_target_rel_sigma &&

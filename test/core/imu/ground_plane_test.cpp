@@ -1,26 +1,27 @@
 // Ground plane / camera height from synthetic 3D edge points with outliers.
+#include "thin_wire_vo/core/imu/ground_plane.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 
-#include "thin_wire_vo/core/imu/ground_plane.h"
-
 namespace twv {
 namespace {
 
-constexpr double kScale = 2.7;        // m per visual unit
-constexpr double kCamHeight = 1.6;    // m
+constexpr double kScale = 2.7;      // m per visual unit
+constexpr double kCamHeight = 1.6;  // m
 
 struct Scene {
-  std::vector<Eigen::Vector3d> pts;   // visual units, odom
-  Eigen::Vector3d cam;                // visual units
+  std::vector<Eigen::Vector3d> pts;  // visual units, odom
+  Eigen::Vector3d cam;               // visual units
 };
 
 // Points seen from a camera at (cx, cy, ground_z + height) (metres, converted to visual units):
 // a textured floor, two walls, a horizontal wire below the camera, a table top, and random
 // clutter; depth noise relative to the distance from the camera (like inverse-depth noise).
-Scene makeScene(unsigned seed, int floor_pts = 1500, double wire_pts = 400, double depth_noise = 0.03,
-                double ground_z = 0.0, double slope_deg = 0.0, double cx = 0.0) {
+Scene makeScene(unsigned seed, int floor_pts = 1500, double wire_pts = 400,
+                double depth_noise = 0.03, double ground_z = 0.0, double slope_deg = 0.0,
+                double cx = 0.0) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> n01(0.0, 1.0);
@@ -59,7 +60,7 @@ TEST(GroundPlane, RecoversCameraHeightWithOutliers) {
     const GroundEstimate e = g.estimateFrame(s.pts, s.cam);
     ASSERT_TRUE(e.valid) << seed;
     const double h_m = e.camera_height_vis * kScale;
-    EXPECT_NEAR(h_m, kCamHeight, 0.02) << seed;                   // within 2 cm
+    EXPECT_NEAR(h_m, kCamHeight, 0.02) << seed;  // within 2 cm
     EXPECT_NEAR(e.ground_z_vis * kScale, 0.0, 0.02) << seed;
     EXPECT_NEAR(e.scaleFromHeight(kCamHeight), kScale, 0.03 * kScale);
     EXPECT_GT(e.normal_odom.z(), std::cos(1.0 * M_PI / 180.0));
@@ -92,8 +93,9 @@ TEST(GroundPlane, SlopedGroundAndNoisierDepth) {
 TEST(GroundPlane, RoughUpDirection) {
   GroundPlaneEstimator g;
   const Scene s = makeScene(11);
-  const Eigen::Vector3d up_guess = Eigen::AngleAxisd(6.0 * M_PI / 180.0, Eigen::Vector3d(0.3, 1, 0).normalized()) *
-                                   Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_guess =
+      Eigen::AngleAxisd(6.0 * M_PI / 180.0, Eigen::Vector3d(0.3, 1, 0).normalized()) *
+      Eigen::Vector3d::UnitZ();
   const GroundEstimate e = g.estimateFrame(s.pts, s.cam, nullptr, up_guess);
   ASSERT_TRUE(e.valid);
   EXPECT_LT(std::acos(std::min(1.0, e.normal_odom.z())) * 180.0 / M_PI, 1.0);
@@ -110,7 +112,8 @@ TEST(GroundPlane, NoGroundIsInvalid) {
   s.pts = keep;
   EXPECT_FALSE(g.estimateFrame(s.pts, s.cam).valid);
   EXPECT_FALSE(g.estimateFrame({}, s.cam).valid);
-  std::vector<Eigen::Vector3d> bad(100, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  std::vector<Eigen::Vector3d> bad(
+      100, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
   EXPECT_FALSE(g.estimateFrame(bad, s.cam).valid);
 }
 
@@ -140,13 +143,15 @@ TEST(GroundPlane, FilterTracksGroundThroughBobAndKerb) {
   for (int k = 0; k < 20; ++k, t += 1.0 / 30) {
     const Scene s = makeScene(300 + k, 1500, 400, 0.03, 0.15, 0.0, 1.2 * t);
     g.update(t, s.pts, s.cam);
-    if (frames_to_accept < 0 && std::abs(g.current().ground_z_vis * kScale - 0.15) < 0.03) frames_to_accept = k + 1;
+    if (frames_to_accept < 0 && std::abs(g.current().ground_z_vis * kScale - 0.15) < 0.03)
+      frames_to_accept = k + 1;
   }
   EXPECT_EQ(frames_to_accept, p.reacquire_frames);
   EXPECT_NEAR(g.current().camera_height_vis * kScale, kCamHeight, 0.03);
   // Frames without ground keep the estimate with fading confidence.
   const double conf = g.current().confidence;
-  for (int k = 0; k < 30; ++k, t += 1.0 / 30) g.update(t, {}, g.current().valid ? makeScene(1).cam : Eigen::Vector3d::Zero());
+  for (int k = 0; k < 30; ++k, t += 1.0 / 30)
+    g.update(t, {}, g.current().valid ? makeScene(1).cam : Eigen::Vector3d::Zero());
   EXPECT_TRUE(g.current().valid);
   EXPECT_LT(g.current().confidence, 0.7 * conf);
   g.rescaleVisual(2.0);

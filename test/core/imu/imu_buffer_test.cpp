@@ -1,5 +1,7 @@
 // ImuBuffer: hygiene (order, duplicates, NaN/Inf, saturation, bounds) and preintegration
 // against analytic motion.
+#include "thin_wire_vo/core/imu/imu_buffer.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,7 +10,6 @@
 #include <random>
 
 #include "thin_wire_vo/core/common/lie.h"
-#include "thin_wire_vo/core/imu/imu_buffer.h"
 
 namespace twv {
 namespace {
@@ -42,11 +43,13 @@ double angleBetween(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
 TEST(ImuBuffer, ConstantRateRotationIsExact) {
   ImuBuffer b;
   const Eigen::Vector3d w(0.3, -1.2, 2.0);  // rad/s
-  fill(&b, 0.0, 2.0, [&](double) { return w; }, [](double) { return Eigen::Vector3d(0, 0, 9.81); });
+  fill(
+      &b, 0.0, 2.0, [&](double) { return w; }, [](double) { return Eigen::Vector3d(0, 0, 9.81); });
   // On sample stamps and between them (interpolated ends).
   for (double t0 : {0.1, 0.1234, 0.5017}) {
     for (double dt : {0.005, 0.0333, 0.25, 1.0}) {
-      const ImuDelta d = b.integrateImuTime(t0, t0 + dt, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+      const ImuDelta d =
+          b.integrateImuTime(t0, t0 + dt, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
       ASSERT_TRUE(d.valid()) << toString(d.status);
       EXPECT_NEAR(d.dt_s, dt, 1e-12);
       EXPECT_LT(angleBetween(d.dR, expSO3(w * dt)), 1e-9) << t0 << " " << dt;
@@ -58,7 +61,9 @@ TEST(ImuBuffer, ConstantRateRotationIsExact) {
 TEST(ImuBuffer, GyroBiasIsSubtracted) {
   ImuBuffer b;
   const Eigen::Vector3d w(0.0, 0.5, 0.0), bg(0.01, -0.02, 0.03);
-  fill(&b, 0.0, 1.0, [&](double) { return Eigen::Vector3d(w + bg); }, [](double) { return Eigen::Vector3d::Zero(); });
+  fill(
+      &b, 0.0, 1.0, [&](double) { return Eigen::Vector3d(w + bg); },
+      [](double) { return Eigen::Vector3d::Zero(); });
   const ImuDelta d = b.integrateImuTime(0.2, 0.7, bg, Eigen::Vector3d::Zero());
   ASSERT_TRUE(d.valid());
   EXPECT_LT(angleBetween(d.dR, expSO3(w * 0.5)), 1e-9);
@@ -67,10 +72,12 @@ TEST(ImuBuffer, GyroBiasIsSubtracted) {
 TEST(ImuBuffer, ConstantAccelerationIsExact) {
   ImuBuffer b;
   const Eigen::Vector3d f(0.7, -0.2, 9.81 + 1.5);  // specific force, m/s^2
-  fill(&b, 0.0, 2.0, [](double) { return Eigen::Vector3d::Zero(); }, [&](double) { return f; });
+  fill(
+      &b, 0.0, 2.0, [](double) { return Eigen::Vector3d::Zero(); }, [&](double) { return f; });
   for (double t0 : {0.0, 0.3141}) {
     const double T = 0.77;
-    const ImuDelta d = b.integrateImuTime(t0, t0 + T, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    const ImuDelta d =
+        b.integrateImuTime(t0, t0 + T, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
     ASSERT_TRUE(d.valid());
     EXPECT_LT((d.dv - f * T).norm(), 1e-12);
     EXPECT_LT((d.dp - 0.5 * f * T * T).norm(), 1e-12);
@@ -82,21 +89,24 @@ TEST(ImuBuffer, ConstantAccelerationIsExact) {
 // rotating specific force. With the interval on sample stamps the trapezoid is exact.
 TEST(ImuBuffer, RotatingWithConstantWorldAcceleration) {
   ImuBuffer b;
-  const Eigen::Vector3d w(0.0, 0.0, 1.5);             // rad/s
-  const Eigen::Vector3d a_w(1.0, 0.5, 0.0);           // m/s^2 world acceleration
+  const Eigen::Vector3d w(0.0, 0.0, 1.5);    // rad/s
+  const Eigen::Vector3d a_w(1.0, 0.5, 0.0);  // m/s^2 world acceleration
   const Eigen::Vector3d g_w(0.0, 0.0, -9.81);
   auto R_w_imu = [&](double t) { return expSO3(w * t); };  // R_w_imu(0) = I
-  fill(&b, 0.0, 2.0, [&](double) { return w; },
-       [&](double t) { return Eigen::Vector3d(R_w_imu(t).transpose() * (a_w - g_w)); });
+  fill(
+      &b, 0.0, 2.0, [&](double) { return w; },
+      [&](double t) { return Eigen::Vector3d(R_w_imu(t).transpose() * (a_w - g_w)); });
   const double t0 = 0.5, T = 0.6;
-  const ImuDelta d = b.integrateImuTime(t0, t0 + T, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const ImuDelta d =
+      b.integrateImuTime(t0, t0 + T, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   ASSERT_TRUE(d.valid());
   // dv, dp in imu0 = R_w_imu(t0)^T * world integrals.
   const Eigen::Matrix3d R0t = R_w_imu(t0).transpose();
   EXPECT_LT((d.dv - R0t * (a_w - g_w) * T).norm(), 1e-9);
   EXPECT_LT((d.dp - R0t * 0.5 * (a_w - g_w) * T * T).norm(), 1e-9);
   // Off-stamp ends: the linear interpolation of a rotating vector costs O((w dt)^2).
-  const ImuDelta e = b.integrateImuTime(0.5023, 1.1071, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const ImuDelta e =
+      b.integrateImuTime(0.5023, 1.1071, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   const double Te = 1.1071 - 0.5023;
   EXPECT_LT((e.dv - R_w_imu(0.5023).transpose() * (a_w - g_w) * Te).norm(), 1e-4);
 }
@@ -107,12 +117,14 @@ TEST(ImuBuffer, InterpolationAtImageStamps) {
   ImuBuffer b;
   const Eigen::Vector3d axis = Eigen::Vector3d(1, 2, -1).normalized();
   auto rate = [](double t) { return 0.4 + 1.3 * t; };  // rad/s
-  fill(&b, 0.0, 2.0, [&](double t) { return Eigen::Vector3d(rate(t) * axis); },
-       [](double) { return Eigen::Vector3d::Zero(); });
+  fill(
+      &b, 0.0, 2.0, [&](double t) { return Eigen::Vector3d(rate(t) * axis); },
+      [](double) { return Eigen::Vector3d::Zero(); });
   auto angle = [](double t) { return 0.4 * t + 0.65 * t * t; };
   // Image stamps at ~30 Hz, not aligned with the 200 Hz samples.
   for (double tc = 0.0137; tc + 0.0333 < 2.0; tc += 0.0333) {
-    const ImuDelta d = b.integrateImuTime(tc, tc + 0.0333, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    const ImuDelta d =
+        b.integrateImuTime(tc, tc + 0.0333, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
     ASSERT_TRUE(d.valid());
     const double expected = angle(tc + 0.0333) - angle(tc);
     EXPECT_LT(angleBetween(d.dR, expSO3(expected * axis)), 1e-10) << tc;
@@ -136,7 +148,8 @@ TEST(ImuBuffer, ConstantTimeOffset) {
   EXPECT_NEAR(via_cam.t0_imu, tc0 + 0.0371, 1e-12);
   EXPECT_LT(angleBetween(via_cam.dR, via_imu.dR), 1e-15);
   // Ignoring the offset would give a visibly different rotation.
-  const ImuDelta wrong = b.integrateImuTime(tc0, tc1, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const ImuDelta wrong =
+      b.integrateImuTime(tc0, tc1, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   EXPECT_GT(angleBetween(via_cam.dR, wrong.dR), 1e-3);
 }
 
@@ -146,7 +159,8 @@ TEST(ImuBuffer, OutOfOrderAndDuplicatesGiveTheSameResult) {
   std::normal_distribution<double> n(0.0, 0.3);
   for (int i = 0; i <= 400; ++i) {
     const double t = 5.0 + i / kRate;
-    v.push_back(sample(t, Eigen::Vector3d(n(rng), n(rng), n(rng)), Eigen::Vector3d(n(rng), n(rng), 9.8 + n(rng))));
+    v.push_back(sample(t, Eigen::Vector3d(n(rng), n(rng), n(rng)),
+                       Eigen::Vector3d(n(rng), n(rng), 9.8 + n(rng))));
   }
   ImuBuffer ordered, shuffled;
   for (const auto& s : v) ordered.insert(s);
@@ -175,8 +189,10 @@ TEST(ImuBuffer, OutOfOrderAndDuplicatesGiveTheSameResult) {
   EXPECT_GT(b3.stats().out_of_order, 100);
   ASSERT_EQ(b3.size(), v.size());
   for (size_t i = 1; i < b3.size(); ++i) EXPECT_LT(b3.samples()[i - 1].s.t, b3.samples()[i].s.t);
-  const ImuDelta a = ordered.integrateImuTime(5.1, 6.7, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
-  const ImuDelta c = b3.integrateImuTime(5.1, 6.7, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const ImuDelta a =
+      ordered.integrateImuTime(5.1, 6.7, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const ImuDelta c =
+      b3.integrateImuTime(5.1, 6.7, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   ASSERT_TRUE(a.valid() && c.valid());
   EXPECT_LT(angleBetween(a.dR, c.dR), 1e-15);
   EXPECT_LT((a.dv - c.dv).norm(), 1e-15);
@@ -236,10 +252,10 @@ TEST(ImuBuffer, SaturationIsFlaggedAndCounted) {
   for (int i = 0; i <= 400; ++i) {
     const double t = i / kRate;
     Eigen::Vector3d f(0.1 * std::sin(7 * t), 0.2 * std::cos(5 * t), 9.81 + 0.3 * std::sin(11 * t));
-    if (i >= 100 && i < 105) f.z() = 80.0;                 // over the configured limit
-    if (i >= 200 && i < 210) f.x() = 39.2;                 // clipped plateau of a 4 g range
+    if (i >= 100 && i < 105) f.z() = 80.0;  // over the configured limit
+    if (i >= 200 && i < 210) f.x() = 39.2;  // clipped plateau of a 4 g range
     Eigen::Vector3d w(0.01 * std::sin(3 * t), 0.0, 0.0);
-    if (i >= 300 && i < 304) w.y() = 50.0;                 // gyro over the limit
+    if (i >= 300 && i < 304) w.y() = 50.0;  // gyro over the limit
     b.insert(sample(t, w, f));
   }
   EXPECT_EQ(b.stats().accel_saturated, 15);
@@ -247,11 +263,13 @@ TEST(ImuBuffer, SaturationIsFlaggedAndCounted) {
   const ImuDelta d = b.integrateImuTime(0.9, 1.1, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   EXPECT_EQ(d.accel_saturated, 10);
   EXPECT_EQ(d.gyro_saturated, 0);
-  const ImuDelta clean = b.integrateImuTime(1.1, 1.4, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const ImuDelta clean =
+      b.integrateImuTime(1.1, 1.4, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   EXPECT_EQ(clean.accel_saturated + clean.gyro_saturated, 0);
   // A plateau below the clipping magnitude (gravity on a quantised sensor) is not clipping.
   ImuBuffer q(p);
-  for (int i = 0; i < 50; ++i) q.insert(sample(i / kRate, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81)));
+  for (int i = 0; i < 50; ++i)
+    q.insert(sample(i / kRate, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81)));
   EXPECT_EQ(q.stats().accel_saturated, 0);
 }
 
@@ -259,14 +277,19 @@ TEST(ImuBuffer, MemoryIsBounded) {
   ImuParams p;
   p.buffer_duration_s = 5.0;
   ImuBuffer b(p);
-  fill(&b, 0.0, 100.0, [](double) { return Eigen::Vector3d::Zero(); }, [](double) { return Eigen::Vector3d::Zero(); });
+  fill(
+      &b, 0.0, 100.0, [](double) { return Eigen::Vector3d::Zero(); },
+      [](double) { return Eigen::Vector3d::Zero(); });
   EXPECT_LE(b.size(), static_cast<size_t>(5.0 * kRate + 2));
   EXPECT_GE(b.oldestImu(), 100.0 - 5.0 - 1e-9);
   // Samples older than the window are refused.
-  EXPECT_EQ(b.insert(sample(10.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero())), ImuBuffer::Insert::kTooOld);
+  EXPECT_EQ(b.insert(sample(10.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero())),
+            ImuBuffer::Insert::kTooOld);
   p.buffer_max_samples = 100;
   ImuBuffer c(p);
-  fill(&c, 0.0, 10.0, [](double) { return Eigen::Vector3d::Zero(); }, [](double) { return Eigen::Vector3d::Zero(); });
+  fill(
+      &c, 0.0, 10.0, [](double) { return Eigen::Vector3d::Zero(); },
+      [](double) { return Eigen::Vector3d::Zero(); });
   EXPECT_EQ(c.size(), 100u);
 }
 
@@ -274,8 +297,12 @@ TEST(ImuBuffer, ClockJumpBackwardsResetsTheBuffer) {
   ImuParams p;
   p.buffer_duration_s = 5.0;
   ImuBuffer b(p);
-  fill(&b, 100.0, 110.0, [](double) { return Eigen::Vector3d::Zero(); }, [](double) { return Eigen::Vector3d::Zero(); });
-  fill(&b, 0.0, 2.0, [](double) { return Eigen::Vector3d(0, 0, 1); }, [](double) { return Eigen::Vector3d::Zero(); });
+  fill(
+      &b, 100.0, 110.0, [](double) { return Eigen::Vector3d::Zero(); },
+      [](double) { return Eigen::Vector3d::Zero(); });
+  fill(
+      &b, 0.0, 2.0, [](double) { return Eigen::Vector3d(0, 0, 1); },
+      [](double) { return Eigen::Vector3d::Zero(); });
   EXPECT_EQ(b.stats().clock_resets, 1);
   EXPECT_LT(b.newestImu(), 3.0);
   EXPECT_TRUE(b.integrate(1.0, 1.5).valid());
@@ -283,8 +310,10 @@ TEST(ImuBuffer, ClockJumpBackwardsResetsTheBuffer) {
 
 TEST(ImuBuffer, ComposeEqualsDirectIntegration) {
   ImuBuffer b;
-  fill(&b, 0.0, 2.0, [](double t) { return Eigen::Vector3d(std::sin(2 * t), 0.5 * std::cos(3 * t), 0.3); },
-       [](double t) { return Eigen::Vector3d(std::cos(t), 0.2, 9.81 + std::sin(9 * t)); });
+  fill(
+      &b, 0.0, 2.0,
+      [](double t) { return Eigen::Vector3d(std::sin(2 * t), 0.5 * std::cos(3 * t), 0.3); },
+      [](double t) { return Eigen::Vector3d(std::cos(t), 0.2, 9.81 + std::sin(9 * t)); });
   const Eigen::Vector3d bg(0.01, 0.0, -0.02), ba(0.05, -0.1, 0.02);
   const ImuDelta ab = b.integrateImuTime(0.2, 0.73, bg, ba);
   const ImuDelta bc = b.integrateImuTime(0.73, 1.4, bg, ba);
@@ -301,8 +330,9 @@ TEST(ImuBuffer, ComposeEqualsDirectIntegration) {
 
 TEST(ImuBuffer, BiasJacobians) {
   ImuBuffer b;
-  fill(&b, 0.0, 2.0, [](double t) { return Eigen::Vector3d(0.8 * std::sin(2 * t), 0.5, -0.4 * t); },
-       [](double t) { return Eigen::Vector3d(std::cos(t), 0.2, 9.81 + std::sin(9 * t)); });
+  fill(
+      &b, 0.0, 2.0, [](double t) { return Eigen::Vector3d(0.8 * std::sin(2 * t), 0.5, -0.4 * t); },
+      [](double t) { return Eigen::Vector3d(std::cos(t), 0.2, 9.81 + std::sin(9 * t)); });
   const Eigen::Vector3d z = Eigen::Vector3d::Zero();
   const Eigen::Vector3d dba(0.1, -0.2, 0.05), dbg(0.002, -0.001, 0.003);
   const ImuDelta d0 = b.integrateImuTime(0.3, 1.3, z, z);

@@ -1,20 +1,21 @@
 // ImuFusion end to end on a simulated walk: VO poses in the VO's own frame (first camera frame,
 // arbitrary scale), a noisy IMU, and 3D edge points of the floor and walls.
+#include "thin_wire_vo/core/imu/imu_fusion.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <random>
 
 #include "synthetic_motion.h"
-#include "thin_wire_vo/core/imu/imu_fusion.h"
 
 namespace twv {
 namespace {
 
 using namespace testing_imu;
 
-constexpr double kScale = 2.7;     // m per visual unit
-constexpr double kHeight = 1.6;    // m, camera height in walking()
+constexpr double kScale = 2.7;   // m per visual unit
+constexpr double kHeight = 1.6;  // m, camera height in walking()
 
 struct Sim {
   Motion motion;
@@ -104,9 +105,11 @@ std::vector<Frame> run(const Sim& s, ImuFusion* f) {
     }
     // VO pose: relative to the first camera, in visual units, with noise.
     Eigen::Isometry3d T_vis_cam = T_w_vis.inverse() * T_w_cam(t);
-    T_vis_cam.translation() =
-        (T_vis_cam.translation() + s.vis_pos_sigma_m * Eigen::Vector3d(n01(rng), n01(rng), n01(rng))) / kScale;
-    T_vis_cam.linear() = T_vis_cam.linear() * expSO3(0.0017 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)));
+    T_vis_cam.translation() = (T_vis_cam.translation() +
+                               s.vis_pos_sigma_m * Eigen::Vector3d(n01(rng), n01(rng), n01(rng))) /
+                              kScale;
+    T_vis_cam.linear() =
+        T_vis_cam.linear() * expSO3(0.0017 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)));
     // Edge points: floor ahead and walls, depth noise along the rays, in the VO frame.
     std::vector<Eigen::Vector3d> pts;
     if (s.with_points) {
@@ -114,8 +117,10 @@ std::vector<Frame> run(const Sim& s, ImuFusion* f) {
       const Eigen::Vector3d c = Tc.translation();
       for (int i = 0; i < 1000; ++i) {
         Eigen::Vector3d p;
-        if (i < 700) p = Eigen::Vector3d(c.x() + 1.0 + 7.0 * u(rng), -3.0 + 6.0 * u(rng), 0.0);
-        else p = Eigen::Vector3d(c.x() + 1.0 + 7.0 * u(rng), u(rng) < 0.5 ? -3.0 : 3.0, 3.0 * u(rng));
+        if (i < 700)
+          p = Eigen::Vector3d(c.x() + 1.0 + 7.0 * u(rng), -3.0 + 6.0 * u(rng), 0.0);
+        else
+          p = Eigen::Vector3d(c.x() + 1.0 + 7.0 * u(rng), u(rng) < 0.5 ? -3.0 : 3.0, 3.0 * u(rng));
         const Eigen::Vector3d noisy = c + (p - c) * (1.0 + 0.02 * n01(rng));
         pts.push_back(T_w_vis.inverse() * noisy / kScale);
       }
@@ -146,7 +151,8 @@ TEST(ImuFusion, WalkWithImu) {
     }
     if (fr.t >= 1.5 + 5.0) {
       EXPECT_EQ(fr.st.scale_source, ScaleSource::kImu) << fr.t;
-      worst_scale_after = std::max(worst_scale_after, std::abs(fr.st.imu_scale.scale / kScale - 1.0));
+      worst_scale_after =
+          std::max(worst_scale_after, std::abs(fr.st.imu_scale.scale / kScale - 1.0));
     }
   }
   const ImuFusionState& st = r.back().st;
@@ -158,11 +164,14 @@ TEST(ImuFusion, WalkWithImu) {
   const double grav_err = angleDeg(st.R_odom_vis * up_vis_true, Eigen::Vector3d::UnitZ());
   const Eigen::Vector3d fwd = st.R_odom_vis * Eigen::Vector3d::UnitZ();
   const double ratio = st.height_to_imu_ratio;
-  std::printf("gravity error %.3f deg after %.2f s; worst gyro prior error %.4f deg; worst scale error "
-              "from 5 s of walking %.2f %%; final scale %.4f (conf %.2f); height/IMU ratio %.3f; camera height %.3f m; "
-              "ground z in odom %.3f m; bias err %.2e rad/s\n",
-              grav_err, t_gravity, worst_prior, 100 * worst_scale_after, st.scale, st.scale_confidence, ratio,
-              st.camera_height_m, st.ground_height_m, (st.gyro_bias_radps - s.noise.gyro_bias).norm());
+  std::printf(
+      "gravity error %.3f deg after %.2f s; worst gyro prior error %.4f deg; worst scale error "
+      "from 5 s of walking %.2f %%; final scale %.4f (conf %.2f); height/IMU ratio %.3f; camera "
+      "height %.3f m; "
+      "ground z in odom %.3f m; bias err %.2e rad/s\n",
+      grav_err, t_gravity, worst_prior, 100 * worst_scale_after, st.scale, st.scale_confidence,
+      ratio, st.camera_height_m, st.ground_height_m,
+      (st.gyro_bias_radps - s.noise.gyro_bias).norm());
   EXPECT_LT(grav_err, 1.0);
   EXPECT_NEAR(fwd.y(), 0.0, 1e-9);
   EXPECT_LT(worst_prior, 0.1);

@@ -1,4 +1,6 @@
 // Initialisation: stillness, gyro bias, gravity direction, gravity-aligned odom; bias tracking.
+#include "thin_wire_vo/core/imu/imu_init.h"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -6,7 +8,6 @@
 #include <sstream>
 
 #include "synthetic_motion.h"
-#include "thin_wire_vo/core/imu/imu_init.h"
 
 namespace twv {
 namespace {
@@ -81,7 +82,12 @@ TEST(ImuInit, StillnessRejectsWalkingAndSteadyRotation) {
   {
     // Turning at a steady 0.5 rad/s: low variance but the mean rate is no bias.
     ImuBuffer b(p);
-    auto turning = [](double t) { Pose P; P.R_w_imu = ypr(0.5 * t, 0, 0); P.p_w_imu.setZero(); return P; };
+    auto turning = [](double t) {
+      Pose P;
+      P.R_w_imu = ypr(0.5 * t, 0, 0);
+      P.p_w_imu.setZero();
+      return P;
+    };
     for (const auto& s : simulateImu(turning, 0.0, 2.0, 200.0, n)) b.insert(s);
     ImuWindowStats w;
     ASSERT_TRUE(imuWindowStats(b, 1.0, 2.0, p.still_block_s, &w));
@@ -130,7 +136,9 @@ TEST(ImuInit, GravityAlignedRotationKeepsHeading) {
   EXPECT_GT(fwd.x(), 0.9);
   // With pitch only, odom equals the world (yaw of the camera is 0 there).
   const Eigen::Matrix3d R_w_cam2 = ypr(0.0, 0.3, 0.0) * R_level_cam;
-  EXPECT_LT((gravityAlignedRotation(R_w_cam2.transpose() * Eigen::Vector3d::UnitZ()) - R_w_cam2).norm(), 1e-12);
+  EXPECT_LT(
+      (gravityAlignedRotation(R_w_cam2.transpose() * Eigen::Vector3d::UnitZ()) - R_w_cam2).norm(),
+      1e-12);
   // Degenerate: looking straight down still gives a proper rotation with z up.
   const Eigen::Matrix3d Rd = gravityAlignedRotation(Eigen::Vector3d(0, 0, -1));
   EXPECT_NEAR(Rd.determinant(), 1.0, 1e-12);
@@ -183,7 +191,8 @@ TEST(ImuInit, BiasTrackingFromLaterStillPeriods) {
 
 // Real data: EuRoC V1_01 starts standing on the ground; the IMU must initialise from it.
 TEST(ImuInit, EurocMicroStillStart) {
-  const std::string path = std::string(TWV_SOURCE_DIR) + "/../shared/data/euroc_micro/mav0/imu0/data.csv";
+  const std::string path =
+      std::string(TWV_SOURCE_DIR) + "/../shared/data/euroc_micro/mav0/imu0/data.csv";
   std::ifstream f(path);
   if (!f) GTEST_SKIP() << "no " << path << " (shared data not present)";
   ImuParams p;
@@ -211,12 +220,16 @@ TEST(ImuInit, EurocMicroStillStart) {
   EXPECT_LT(g.t_imu - t_first, 1.1);  // the first window: motor vibration is not motion
   EXPECT_NEAR(g.accel_norm_mps2, 9.81, 0.2);
   EXPECT_LT(g.gyro_bias.norm(), 0.1);  // ADIS16448: a few 0.01 rad/s at most
-  // Ground truth at the start (body = IMU frame): q = (w 0.069433, x -0.824237, y -0.106942, z -0.551702).
+  // Ground truth at the start (body = IMU frame): q = (w 0.069433, x -0.824237, y -0.106942, z
+  // -0.551702).
   const Eigen::Quaterniond q_w_imu(0.069433, -0.824237, -0.106942, -0.551702);
-  const Eigen::Vector3d up_true = q_w_imu.normalized().toRotationMatrix().transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_true =
+      q_w_imu.normalized().toRotationMatrix().transpose() * Eigen::Vector3d::UnitZ();
   const double err = angleDeg(g.up_imu, up_true);
-  std::printf("EuRoC micro: bias [%.4f %.4f %.4f] rad/s, |f| %.4f m/s^2, gravity direction error %.3f deg\n",
-              g.gyro_bias.x(), g.gyro_bias.y(), g.gyro_bias.z(), g.accel_norm_mps2, err);
+  std::printf(
+      "EuRoC micro: bias [%.4f %.4f %.4f] rad/s, |f| %.4f m/s^2, gravity direction error %.3f "
+      "deg\n",
+      g.gyro_bias.x(), g.gyro_bias.y(), g.gyro_bias.z(), g.accel_norm_mps2, err);
   EXPECT_LT(err, 2.0);  // limited by the accelerometer bias of the real sensor
 }
 

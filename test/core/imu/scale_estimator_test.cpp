@@ -37,8 +37,9 @@ TEST(ScaleEstimator, RecoversKnownScaleWhileWalking) {
       beyond_3sigma += std::abs(x.est.scale - c.true_scale) > 3.0 * x.est.sigma;
     }
     const ScaleEstimate& e = r.back().est;
-    std::printf("seed %u: worst scale error after 5 s %.2f %%, final %.2f %% (sigma %.2f %%, conf %.2f)\n",
-                seed, 100 * worst, 100 * relErr(e.scale, c.true_scale), 100 * e.rel_sigma, e.confidence);
+    std::printf(
+        "seed %u: worst scale error after 5 s %.2f %%, final %.2f %% (sigma %.2f %%, conf %.2f)\n",
+        seed, 100 * worst, 100 * relErr(e.scale, c.true_scale), 100 * e.rel_sigma, e.confidence);
     EXPECT_LT(worst, 0.03) << "seed " << seed;
     EXPECT_LT(relErr(e.scale, c.true_scale), 0.01);
     EXPECT_EQ(beyond_3sigma, 0) << "reported sigma too optimistic, of " << checked;
@@ -130,8 +131,10 @@ TEST(ScaleEstimator, SaturatedSamplesAreExcluded) {
   EXPECT_EQ(rb.back().est.skipped, 0);
   double worst_blind = 0.0;
   for (const auto& x : rb)
-    if (x.t >= 5.0) worst_blind = std::max(worst_blind, x.est.valid ? relErr(x.est.scale, c.true_scale) : 1.0);
-  std::printf("clipping: worst error %.2f %% excluded, %.2f %% if used\n", 100 * worst, 100 * worst_blind);
+    if (x.t >= 5.0)
+      worst_blind = std::max(worst_blind, x.est.valid ? relErr(x.est.scale, c.true_scale) : 1.0);
+  std::printf("clipping: worst error %.2f %% excluded, %.2f %% if used\n", 100 * worst,
+              100 * worst_blind);
   EXPECT_GT(worst_blind, worst);
 }
 
@@ -191,9 +194,10 @@ TEST(ScaleEstimator, BadFramesAreIgnored) {
   ScaleEstimator est(p);
   ImuDelta none;
   est.addFrame(1.0, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(), none);
-  est.addFrame(1.0, Eigen::Vector3d::Ones(), Eigen::Matrix3d::Identity(), none);   // same stamp
-  est.addFrame(0.5, Eigen::Vector3d::Ones(), Eigen::Matrix3d::Identity(), none);   // older
-  est.addFrame(std::numeric_limits<double>::quiet_NaN(), Eigen::Vector3d::Ones(), Eigen::Matrix3d::Identity(), none);
+  est.addFrame(1.0, Eigen::Vector3d::Ones(), Eigen::Matrix3d::Identity(), none);  // same stamp
+  est.addFrame(0.5, Eigen::Vector3d::Ones(), Eigen::Matrix3d::Identity(), none);  // older
+  est.addFrame(std::numeric_limits<double>::quiet_NaN(), Eigen::Vector3d::Ones(),
+               Eigen::Matrix3d::Identity(), none);
   est.addFrame(1.1, Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
                Eigen::Matrix3d::Identity(), none);
   for (int k = 0; k < 100; ++k)

@@ -19,12 +19,13 @@ struct ScaleSimConfig {
   double duration_s = 30.0;
   double fps = 30.0;
   double imu_rate_hz = 200.0;
-  double true_scale = 2.7;           // m per visual unit
+  double true_scale = 2.7;  // m per visual unit
   ImuNoise noise;
-  double vis_pos_sigma_m = 0.001;    // m, white noise of the visual position (before scaling)
-  double vis_rot_sigma_deg = 0.1;    // deg, white noise of the visual orientation
-  double gravity_misalign_deg = 0.3; // deg, error of the gravity alignment of odom
-  Eigen::Vector3d gyro_bias_error = Eigen::Vector3d(1e-3, -1e-3, 5e-4);  // rad/s, of the estimate used
+  double vis_pos_sigma_m = 0.001;     // m, white noise of the visual position (before scaling)
+  double vis_rot_sigma_deg = 0.1;     // deg, white noise of the visual orientation
+  double gravity_misalign_deg = 0.3;  // deg, error of the gravity alignment of odom
+  Eigen::Vector3d gyro_bias_error =
+      Eigen::Vector3d(1e-3, -1e-3, 5e-4);  // rad/s, of the estimate used
   Eigen::Isometry3d T_cam_imu = Eigen::Isometry3d::Identity();
   unsigned seed = 1;
   // Optional corruption of the IMU stream (sample index, sample) before insertion.
@@ -58,14 +59,15 @@ inline std::vector<ScaleSimPoint> runScaleSim(const ScaleSimConfig& c, const Imu
   ScaleEstimator local(p);
   ScaleEstimator& est = est_out ? *est_out : local;
   est.setExtrinsic(c.T_cam_imu);
-  std::vector<ImuSample> imu = simulateImu(c.motion, 0.0, c.duration_s + 0.1, c.imu_rate_hz, c.noise, c.seed);
+  std::vector<ImuSample> imu =
+      simulateImu(c.motion, 0.0, c.duration_s + 0.1, c.imu_rate_hz, c.noise, c.seed);
   if (c.corrupt)
     for (size_t n = 0; n < imu.size(); ++n) c.corrupt(static_cast<int>(n), &imu[n]);
   std::mt19937 rng(c.seed + 1000);
   std::normal_distribution<double> n01(0.0, 1.0);
-  const Eigen::Matrix3d R_odom_w =
-      Eigen::AngleAxisd(c.gravity_misalign_deg * M_PI / 180.0, Eigen::Vector3d(1, 1, 0).normalized())
-          .toRotationMatrix();
+  const Eigen::Matrix3d R_odom_w = Eigen::AngleAxisd(c.gravity_misalign_deg * M_PI / 180.0,
+                                                     Eigen::Vector3d(1, 1, 0).normalized())
+                                       .toRotationMatrix();
   const Eigen::Matrix3d R_imu_cam = c.T_cam_imu.linear().transpose();
   const Eigen::Vector3d p_imu_cam = -R_imu_cam * c.T_cam_imu.translation();  // camera in IMU frame
   const Eigen::Vector3d bg_est = c.noise.gyro_bias + c.gyro_bias_error;

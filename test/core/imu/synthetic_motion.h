@@ -90,7 +90,8 @@ inline Motion walking(double bob_m = 0.005, double height_m = 1.6) {
 inline Motion standing(const Eigen::Matrix3d& R_w_imu, double sway_rad = 0.0) {
   return [=](double t) {
     Pose P;
-    P.R_w_imu = R_w_imu * ypr(0.0, sway_rad * std::sin(2 * M_PI * 0.3 * t), 0.5 * sway_rad * std::sin(2 * M_PI * 0.23 * t));
+    P.R_w_imu = R_w_imu * ypr(0.0, sway_rad * std::sin(2 * M_PI * 0.3 * t),
+                              0.5 * sway_rad * std::sin(2 * M_PI * 0.23 * t));
     P.p_w_imu = Eigen::Vector3d(0, 0, 1.5);
     return P;
   };
@@ -98,7 +99,9 @@ inline Motion standing(const Eigen::Matrix3d& R_w_imu, double sway_rad = 0.0) {
 
 // Angle between two unit vectors, deg.
 inline double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.normalized().cross(b.normalized()).norm(), a.normalized().dot(b.normalized())) * 180.0 / M_PI;
+  return std::atan2(a.normalized().cross(b.normalized()).norm(),
+                    a.normalized().dot(b.normalized())) *
+         180.0 / M_PI;
 }
 
 }  // namespace testing_imu

@@ -9,7 +9,8 @@
 // only roughly without IMU). Each is refined by iterated least squares on its inliers
 // (relative height tolerance) and must be a ground: enough inlier voxels, spread in two
 // horizontal directions (a horizontal wire is a line), and almost nothing below it (a table
-// top or a plane through a wire has the floor below it). The best supported one wins. Over
+// top or a plane through a wire has the floor below it). The best supported one that passes
+// wins. Over
 // time the ground height in odom is low-pass filtered; jumps (kerbs, stairs) are accepted
 // after reacquire_frames consistent frames.
 #pragma once
@@ -28,10 +29,11 @@ namespace twv {
 struct GroundEstimate {
   bool valid = false;
   double camera_height_vis = std::numeric_limits<double>::quiet_NaN();  // along up, visual units
-  double ground_z_vis = std::numeric_limits<double>::quiet_NaN();       // odom z of the ground under the camera
-  Eigen::Vector3d normal_odom = Eigen::Vector3d::UnitZ();               // unit, upwards
-  int candidates = 0;       // points below the horizon
-  int inliers = 0;          // points on the plane
+  double ground_z_vis =
+      std::numeric_limits<double>::quiet_NaN();            // odom z of the ground under the camera
+  Eigen::Vector3d normal_odom = Eigen::Vector3d::UnitZ();  // unit, upwards
+  int candidates = 0;                                      // points below the horizon
+  int inliers = 0;                                         // points on the plane
   double spread_rel = 0.0;  // rms height residual of the inliers / camera height
   double confidence = 0.0;  // 0..1
 
@@ -70,17 +72,17 @@ class GroundPlaneEstimator {
   GroundEstimate filtered_;
   bool have_ = false;
   double t_last_ = 0.0;
-  double z_f_ = 0.0;       // filtered ground z, visual units
+  double z_f_ = 0.0;  // filtered ground z, visual units
   int jump_count_ = 0;
-  double jump_z_ = 0.0;    // running mean of the pending jump
+  double jump_z_ = 0.0;  // running mean of the pending jump
 };
 
 // Edge points with a depth estimate -> points in odom (visual units) and weights from their
 // relative inverse-depth sigma (1 / (1 + (sigma_rel / 0.1)^2)). Points with fewer than
 // min_matches consecutive matches, without depth, or with sigma_rel above max_sigma_rel are
 // skipped.
-void edgePointsToOdom(const EdgeMap& map, const CameraModel& cam, const Eigen::Isometry3d& T_odom_cam,
-                      int min_matches, double max_sigma_rel, std::vector<Eigen::Vector3d>* points,
-                      std::vector<double>* weights);
+void edgePointsToOdom(const EdgeMap& map, const CameraModel& cam,
+                      const Eigen::Isometry3d& T_odom_cam, int min_matches, double max_sigma_rel,
+                      std::vector<Eigen::Vector3d>* points, std::vector<double>* weights);
 
 }  // namespace twv

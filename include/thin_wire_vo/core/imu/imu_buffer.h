@@ -33,7 +33,7 @@ struct ImuBufferStats {
   long dropped_too_old = 0;    // older than the buffer window
   long gyro_saturated = 0;     // samples flagged (limit or plateau)
   long accel_saturated = 0;
-  long clock_resets = 0;       // buffer cleared after a clock jump backwards
+  long clock_resets = 0;  // buffer cleared after a clock jump backwards
   long dropped() const { return dropped_nonfinite + dropped_duplicate + dropped_too_old; }
 };
 

@@ -36,10 +36,10 @@ struct ImuDelta {
   Eigen::Vector3d bias_gyro = Eigen::Vector3d::Zero();   // rad/s, subtracted during integration
   Eigen::Vector3d bias_accel = Eigen::Vector3d::Zero();  // m/s^2, subtracted during integration
 
-  int samples = 0;          // raw samples that contributed (inside or bracketing the interval)
-  int gyro_saturated = 0;   // of those, flagged saturated
+  int samples = 0;         // raw samples that contributed (inside or bracketing the interval)
+  int gyro_saturated = 0;  // of those, flagged saturated
   int accel_saturated = 0;
-  double max_gap_s = 0.0;   // largest spacing between contributing samples
+  double max_gap_s = 0.0;  // largest spacing between contributing samples
 
   // Rotation between the camera frames at t0 and t1: R_cam0_cam1 = R_cam_imu dR R_cam_imu^T.
   Eigen::Matrix3d rotationCam(const Eigen::Matrix3d& R_cam_imu) const {

@@ -29,8 +29,8 @@
 namespace twv {
 
 struct ImuFusionState {
-  double t_cam = 0.0;  // s, stamp of the last update
-  bool imu_active = false;       // samples cover the last frame interval
+  double t_cam = 0.0;       // s, stamp of the last update
+  bool imu_active = false;  // samples cover the last frame interval
   bool gravity_known = false;
   bool gravity_from_still = false;
   // Rotation from the VO frame (first camera frame) to the gravity-aligned odom (x forward =
@@ -43,8 +43,9 @@ struct ImuFusionState {
   ScaleEstimate imu_scale;  // accelerometer cue
   GroundEstimate ground;    // ground plane (visual units, in odom)
   double scale_from_height = std::numeric_limits<double>::quiet_NaN();  // m per visual unit
-  double height_to_imu_ratio = std::numeric_limits<double>::quiet_NaN();  // scale_from_height / imu scale
-  bool scales_consistent = true;  // false if both cues exist and disagree
+  double height_to_imu_ratio =
+      std::numeric_limits<double>::quiet_NaN();  // scale_from_height / imu scale
+  bool scales_consistent = true;                 // false if both cues exist and disagree
 
   ScaleSource scale_source = ScaleSource::kNone;  // the scale in use
   double scale = 1.0;                             // m per visual unit (held when no cue)

@@ -12,16 +12,16 @@ namespace twv {
 // Sample statistics of the IMU over a time window.
 struct ImuWindowStats {
   int n = 0;
-  double t0_imu = 0.0, t1_imu = 0.0;  // s, first and last sample
+  double t0_imu = 0.0, t1_imu = 0.0;                     // s, first and last sample
   Eigen::Vector3d mean_gyro = Eigen::Vector3d::Zero();   // rad/s
   Eigen::Vector3d mean_accel = Eigen::Vector3d::Zero();  // m/s^2
   double gyro_std_radps = 0.0;  // sqrt(trace of the covariance) of the raw samples
   double accel_std_mps2 = 0.0;
-  int blocks = 0;               // non-empty blocks of block_s
+  int blocks = 0;                     // non-empty blocks of block_s
   double gyro_block_std_radps = 0.0;  // same over the block means (motion, not vibration)
   double accel_block_std_mps2 = 0.0;
   double max_gap_s = 0.0;
-  int saturated = 0;            // samples with any saturation flag
+  int saturated = 0;  // samples with any saturation flag
 };
 
 // Statistics of the samples with t0_imu <= t <= t1_imu, block spreads over blocks of
@@ -30,15 +30,15 @@ bool imuWindowStats(const ImuBuffer& buf, double t0_imu, double t1_imu, double b
                     ImuWindowStats* out);
 
 // Still = low spread of the block means of gyro and accel (vibration of a running motor or
-// engine averages out within a block, body motion does not), small mean rate (it becomes the bias), |mean accel| near
-// gravity, no saturation, no gap, and the window actually covered (>= 80 %).
+// engine averages out within a block, body motion does not), small mean rate (it becomes the bias),
+// |mean accel| near gravity, no saturation, no gap, and the window actually covered (>= 80 %).
 bool isStill(const ImuWindowStats& w, const ImuParams& p, double window_s);
 
 struct GravityInit {
   bool ok = false;
   bool from_still = false;  // true: bias and gravity from a still period; false: moving init
   double t_imu = 0.0;       // s, instant at which up_imu holds (end of the window)
-  Eigen::Vector3d up_imu = Eigen::Vector3d::UnitZ();  // unit, opposite to gravity, IMU frame
+  Eigen::Vector3d up_imu = Eigen::Vector3d::UnitZ();    // unit, opposite to gravity, IMU frame
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();  // rad/s
   double gyro_bias_sigma_radps = 0.0;
   double accel_norm_mps2 = 0.0;  // |mean specific force| (still) or |mean| (moving)

@@ -8,12 +8,13 @@ namespace twv {
 
 struct ImuParams {
   // Time and buffer.
-  double time_offset_s = 0.0;          // t_imu = t_cam + time_offset_s
-  double gap_threshold_s = 0.1;        // s, larger spacing between samples invalidates an interval
-  double max_extrapolation_s = 0.02;   // s, hold the first/last sample this far beyond the data
-  double duplicate_tolerance_s = 1e-6; // s, samples closer than this to a stored one are duplicates
-  double buffer_duration_s = 20.0;     // s of samples kept (older ones are dropped)
-  int buffer_max_samples = 20000;      // hard cap on stored samples
+  double time_offset_s = 0.0;         // t_imu = t_cam + time_offset_s
+  double gap_threshold_s = 0.1;       // s, larger spacing between samples invalidates an interval
+  double max_extrapolation_s = 0.02;  // s, hold the first/last sample this far beyond the data
+  double duplicate_tolerance_s =
+      1e-6;                         // s, samples closer than this to a stored one are duplicates
+  double buffer_duration_s = 20.0;  // s of samples kept (older ones are dropped)
+  int buffer_max_samples = 20000;   // hard cap on stored samples
   // Saturation: explicit limits, plus detection of clipped plateaus (equal values in a row).
   double gyro_saturation_radps = 34.9;   // rad/s, |axis| at or above is saturated (2000 deg/s)
   double accel_saturation_mps2 = 156.9;  // m/s^2, |axis| at or above is saturated (16 g)
@@ -21,20 +22,20 @@ struct ImuParams {
   double clip_min_accel_mps2 = 19.6;     // m/s^2, plateaus above this are clipping (2 g)
   int clip_run_samples = 3;              // equal consecutive values that make a plateau
   // Stillness and initialisation.
-  double still_window_s = 1.0;            // s, window analysed for stillness
-  double still_block_s = 0.1;             // s, spreads are taken over block means (ignores vibration)
-  double still_gyro_std_radps = 0.02;     // rad/s, max spread of the gyro block means when still
-  double still_accel_std_mps2 = 0.15;     // m/s^2, max spread of the accel block means when still
-  double still_max_gyro_radps = 0.1;      // rad/s, max |mean gyro| (bias) accepted when still
-  double still_accel_norm_tol_mps2 = 0.8; // m/s^2, | |mean accel| - gravity | when still
-  double gravity_mps2 = 9.80665;          // m/s^2, magnitude of gravity
-  double init_timeout_s = 3.0;            // s of data without stillness before a moving init
+  double still_window_s = 1.0;         // s, window analysed for stillness
+  double still_block_s = 0.1;          // s, spreads are taken over block means (ignores vibration)
+  double still_gyro_std_radps = 0.02;  // rad/s, max spread of the gyro block means when still
+  double still_accel_std_mps2 = 0.15;  // m/s^2, max spread of the accel block means when still
+  double still_max_gyro_radps = 0.1;   // rad/s, max |mean gyro| (bias) accepted when still
+  double still_accel_norm_tol_mps2 = 0.8;  // m/s^2, | |mean accel| - gravity | when still
+  double gravity_mps2 = 9.80665;           // m/s^2, magnitude of gravity
+  double init_timeout_s = 3.0;             // s of data without stillness before a moving init
   // Gyro bias tracking (3-state Kalman filter).
-  double gyro_bias_sigma_radps = 0.02;         // rad/s, prior sigma of the bias without a still period
-  double gyro_bias_walk_radps_sqrts = 2e-4;    // rad/s/sqrt(s), bias random walk
-  double gyro_noise_radps = 0.01;              // rad/s, per-sample gyro noise (still updates)
-  double visual_rotation_sigma_rad = 0.002;    // rad, noise of one frame-to-frame visual rotation
-  double bias_outlier_rad = 0.035;             // rad, larger gyro-vs-visual disagreement is ignored
+  double gyro_bias_sigma_radps = 0.02;  // rad/s, prior sigma of the bias without a still period
+  double gyro_bias_walk_radps_sqrts = 2e-4;  // rad/s/sqrt(s), bias random walk
+  double gyro_noise_radps = 0.01;            // rad/s, per-sample gyro noise (still updates)
+  double visual_rotation_sigma_rad = 0.002;  // rad, noise of one frame-to-frame visual rotation
+  double bias_outlier_rad = 0.035;           // rad, larger gyro-vs-visual disagreement is ignored
   // Metric scale (exponentially forgetting least squares over velocity-difference triplets).
   double scale_span_min_s = 0.15;          // s, shortest span of a triplet
   double scale_span_max_s = 0.6;           // s, longest span of a triplet
@@ -48,58 +49,90 @@ struct ImuParams {
   bool scale_refine_gravity = true;        // estimate a small tilt of gravity in odom
   double gravity_tilt_sigma_deg = 2.0;     // deg, prior sigma of that tilt
   // Extrinsic as a parameter (used when neither the dataset nor tf gives one).
-  std::string T_cam_imu = "";  // "x y z qx qy qz qw": IMU pose in the camera frame; empty = identity
+  std::string T_cam_imu =
+      "";  // "x y z qx qy qz qw": IMU pose in the camera frame; empty = identity
 
   template <class V>
   void visit(V& v) {
     v("time_offset_s", time_offset_s, "s, IMU clock minus camera clock: t_imu = t_cam + offset");
-    v("gap_threshold_s", gap_threshold_s, "s, a larger spacing between IMU samples makes the frame interval invalid (visual-only)");
-    v("max_extrapolation_s", max_extrapolation_s, "s, the first/last IMU sample is held this far beyond the data");
-    v("duplicate_tolerance_s", duplicate_tolerance_s, "s, a sample this close to a stored stamp is a duplicate and dropped");
+    v("gap_threshold_s", gap_threshold_s,
+      "s, a larger spacing between IMU samples makes the frame interval invalid (visual-only)");
+    v("max_extrapolation_s", max_extrapolation_s,
+      "s, the first/last IMU sample is held this far beyond the data");
+    v("duplicate_tolerance_s", duplicate_tolerance_s,
+      "s, a sample this close to a stored stamp is a duplicate and dropped");
     v("buffer_duration_s", buffer_duration_s, "s of IMU samples kept in memory");
     v("buffer_max_samples", buffer_max_samples, "samples, hard cap of the IMU buffer");
-    v("gyro_saturation_radps", gyro_saturation_radps, "rad/s, a gyro axis at or above this magnitude is saturated");
-    v("accel_saturation_mps2", accel_saturation_mps2, "m/s^2, an accelerometer axis at or above this magnitude is saturated");
-    v("clip_min_gyro_radps", clip_min_gyro_radps, "rad/s, runs of equal gyro values above this magnitude are clipping");
-    v("clip_min_accel_mps2", clip_min_accel_mps2, "m/s^2, runs of equal accel values above this magnitude are clipping");
-    v("clip_run_samples", clip_run_samples, "samples, length of a run of equal values that counts as clipping");
-    v("still_window_s", still_window_s, "s, window analysed for stillness (bias and gravity initialisation)");
-    v("still_block_s", still_block_s, "s, stillness spreads are measured on means over blocks of this length (vibration averages out)");
-    v("still_gyro_std_radps", still_gyro_std_radps, "rad/s, max standard deviation of the gyro block means in a still window");
-    v("still_accel_std_mps2", still_accel_std_mps2, "m/s^2, max standard deviation of the accelerometer block means in a still window");
-    v("still_max_gyro_radps", still_max_gyro_radps, "rad/s, max mean gyro magnitude (bias) of a still window");
-    v("still_accel_norm_tol_mps2", still_accel_norm_tol_mps2, "m/s^2, max difference of the mean accel norm from gravity when still");
+    v("gyro_saturation_radps", gyro_saturation_radps,
+      "rad/s, a gyro axis at or above this magnitude is saturated");
+    v("accel_saturation_mps2", accel_saturation_mps2,
+      "m/s^2, an accelerometer axis at or above this magnitude is saturated");
+    v("clip_min_gyro_radps", clip_min_gyro_radps,
+      "rad/s, runs of equal gyro values above this magnitude are clipping");
+    v("clip_min_accel_mps2", clip_min_accel_mps2,
+      "m/s^2, runs of equal accel values above this magnitude are clipping");
+    v("clip_run_samples", clip_run_samples,
+      "samples, length of a run of equal values that counts as clipping");
+    v("still_window_s", still_window_s,
+      "s, window analysed for stillness (bias and gravity initialisation)");
+    v("still_block_s", still_block_s,
+      "s, stillness spreads are measured on means over blocks of this length (vibration averages "
+      "out)");
+    v("still_gyro_std_radps", still_gyro_std_radps,
+      "rad/s, max standard deviation of the gyro block means in a still window");
+    v("still_accel_std_mps2", still_accel_std_mps2,
+      "m/s^2, max standard deviation of the accelerometer block means in a still window");
+    v("still_max_gyro_radps", still_max_gyro_radps,
+      "rad/s, max mean gyro magnitude (bias) of a still window");
+    v("still_accel_norm_tol_mps2", still_accel_norm_tol_mps2,
+      "m/s^2, max difference of the mean accel norm from gravity when still");
     v("gravity_mps2", gravity_mps2, "m/s^2, magnitude of gravity");
-    v("init_timeout_s", init_timeout_s, "s of IMU data without a still period before gravity is initialised while moving");
-    v("gyro_bias_sigma_radps", gyro_bias_sigma_radps, "rad/s, prior sigma of the gyro bias when initialised while moving");
-    v("gyro_bias_walk_radps_sqrts", gyro_bias_walk_radps_sqrts, "rad/s/sqrt(s), gyro bias random walk of the bias tracker");
-    v("gyro_noise_radps", gyro_noise_radps, "rad/s, per-sample gyro noise (weight of still-period bias updates)");
-    v("visual_rotation_sigma_rad", visual_rotation_sigma_rad, "rad, noise of a frame-to-frame visual rotation (bias tracking)");
-    v("bias_outlier_rad", bias_outlier_rad, "rad, gyro-vs-visual rotation disagreements above this are ignored");
-    v("scale_span_min_s", scale_span_min_s, "s, shortest span of the velocity-difference triplets of the scale estimator");
+    v("init_timeout_s", init_timeout_s,
+      "s of IMU data without a still period before gravity is initialised while moving");
+    v("gyro_bias_sigma_radps", gyro_bias_sigma_radps,
+      "rad/s, prior sigma of the gyro bias when initialised while moving");
+    v("gyro_bias_walk_radps_sqrts", gyro_bias_walk_radps_sqrts,
+      "rad/s/sqrt(s), gyro bias random walk of the bias tracker");
+    v("gyro_noise_radps", gyro_noise_radps,
+      "rad/s, per-sample gyro noise (weight of still-period bias updates)");
+    v("visual_rotation_sigma_rad", visual_rotation_sigma_rad,
+      "rad, noise of a frame-to-frame visual rotation (bias tracking)");
+    v("bias_outlier_rad", bias_outlier_rad,
+      "rad, gyro-vs-visual rotation disagreements above this are ignored");
+    v("scale_span_min_s", scale_span_min_s,
+      "s, shortest span of the velocity-difference triplets of the scale estimator");
     v("scale_span_max_s", scale_span_max_s, "s, longest span of the velocity-difference triplets");
-    v("scale_span_count", scale_span_count, "number of spans, geometrically spaced between min and max");
-    v("scale_forget_s", scale_forget_s, "s of excited motion, time constant of the scale estimator's forgetting");
-    v("scale_meas_sigma_mps2", scale_meas_sigma_mps2, "m/s^2, assumed noise of one triplet equation");
-    v("scale_min_excitation_mps2", scale_min_excitation_mps2, "m/s^2, rms linear acceleration needed for full scale confidence");
-    v("scale_target_rel_sigma", scale_target_rel_sigma, "relative scale sigma below which the scale counts as converged");
+    v("scale_span_count", scale_span_count,
+      "number of spans, geometrically spaced between min and max");
+    v("scale_forget_s", scale_forget_s,
+      "s of excited motion, time constant of the scale estimator's forgetting");
+    v("scale_meas_sigma_mps2", scale_meas_sigma_mps2,
+      "m/s^2, assumed noise of one triplet equation");
+    v("scale_min_excitation_mps2", scale_min_excitation_mps2,
+      "m/s^2, rms linear acceleration needed for full scale confidence");
+    v("scale_target_rel_sigma", scale_target_rel_sigma,
+      "relative scale sigma below which the scale counts as converged");
     v("scale_min_time_s", scale_min_time_s, "s of excited motion before the scale is reported");
-    v("accel_bias_sigma_mps2", accel_bias_sigma_mps2, "m/s^2, prior sigma of the accelerometer bias");
-    v("scale_refine_gravity", scale_refine_gravity, "estimate a small tilt of gravity together with the scale");
+    v("accel_bias_sigma_mps2", accel_bias_sigma_mps2,
+      "m/s^2, prior sigma of the accelerometer bias");
+    v("scale_refine_gravity", scale_refine_gravity,
+      "estimate a small tilt of gravity together with the scale");
     v("gravity_tilt_sigma_deg", gravity_tilt_sigma_deg, "deg, prior sigma of the gravity tilt");
-    v("T_cam_imu", T_cam_imu, "IMU pose in the camera frame 'x y z qx qy qz qw' (m), used when no dataset/tf extrinsic; empty = identity");
+    v("T_cam_imu", T_cam_imu,
+      "IMU pose in the camera frame 'x y z qx qy qz qw' (m), used when no dataset/tf extrinsic; "
+      "empty = identity");
   }
 };
 
 struct GroundParams {
-  double min_depression_deg = 8.0;    // deg below the horizon a point must be seen at
-  double max_range_ratio = 8.0;       // horizontal distance / height beyond which points are ignored
-  double cell_rel = 0.05;             // voxel size / typical drop: points are thinned to one per voxel
-  double bin_rel = 0.02;              // relative width of a height histogram bin
-  double inlier_rel = 0.05;           // relative height tolerance of a ground inlier
-  double max_tilt_deg = 8.0;          // deg, max angle between the fitted normal and up
-  int ransac_iterations = 128;        // tilted-plane hypotheses per frame
-  int min_inliers = 30;               // voxels on the plane for a valid estimate
+  double min_depression_deg = 8.0;  // deg below the horizon a point must be seen at
+  double max_range_ratio = 8.0;     // horizontal distance / height beyond which points are ignored
+  double cell_rel = 0.05;       // voxel size / typical drop: points are thinned to one per voxel
+  double bin_rel = 0.02;        // relative width of a height histogram bin
+  double inlier_rel = 0.05;     // relative height tolerance of a ground inlier
+  double max_tilt_deg = 8.0;    // deg, max angle between the fitted normal and up
+  int ransac_iterations = 128;  // tilted-plane hypotheses per frame
+  int min_inliers = 30;         // voxels on the plane for a valid estimate
   double min_inlier_fraction = 0.15;  // of the candidate voxels below the horizon
   double max_below_fraction = 0.2;    // voxels clearly below the plane / inliers (ground is lowest)
   double smoothing_s = 0.5;           // s, time constant of the ground-height filter
@@ -108,19 +141,27 @@ struct GroundParams {
 
   template <class V>
   void visit(V& v) {
-    v("min_depression_deg", min_depression_deg, "deg, a ground candidate is seen at least this far below the horizon");
-    v("max_range_ratio", max_range_ratio, "ratio, points farther (horizontally) than this times the camera height are ignored");
-    v("cell_rel", cell_rel, "voxel size relative to the median drop below the camera; candidates are thinned to one per voxel (support = area, not point density)");
+    v("min_depression_deg", min_depression_deg,
+      "deg, a ground candidate is seen at least this far below the horizon");
+    v("max_range_ratio", max_range_ratio,
+      "ratio, points farther (horizontally) than this times the camera height are ignored");
+    v("cell_rel", cell_rel,
+      "voxel size relative to the median drop below the camera; candidates are thinned to one per "
+      "voxel (support = area, not point density)");
     v("bin_rel", bin_rel, "relative width of a bin of the log-height histogram");
     v("inlier_rel", inlier_rel, "relative height tolerance of a ground-plane inlier");
     v("max_tilt_deg", max_tilt_deg, "deg, max angle between the fitted ground normal and up");
     v("ransac_iterations", ransac_iterations, "tilted-plane hypotheses drawn per frame");
     v("min_inliers", min_inliers, "voxels, minimal ground inliers for a valid estimate");
-    v("min_inlier_fraction", min_inlier_fraction, "fraction of the candidate voxels below the horizon that must be inliers");
-    v("max_below_fraction", max_below_fraction, "max voxels clearly below the plane per inlier (the ground is the lowest surface)");
+    v("min_inlier_fraction", min_inlier_fraction,
+      "fraction of the candidate voxels below the horizon that must be inliers");
+    v("max_below_fraction", max_below_fraction,
+      "max voxels clearly below the plane per inlier (the ground is the lowest surface)");
     v("smoothing_s", smoothing_s, "s, time constant of the ground-height low-pass filter");
-    v("max_jump_rel", max_jump_rel, "relative ground-height change accepted at once; larger ones need confirmation");
-    v("reacquire_frames", reacquire_frames, "frames, consistent estimates needed to accept a ground-height jump");
+    v("max_jump_rel", max_jump_rel,
+      "relative ground-height change accepted at once; larger ones need confirmation");
+    v("reacquire_frames", reacquire_frames,
+      "frames, consistent estimates needed to accept a ground-height jump");
   }
 };
 

@@ -40,7 +40,7 @@ struct ScaleEstimate {
   double confidence = 0.0;         // 0..1, from excitation and rel_sigma
   double excitation_mps2 = 0.0;    // rms spread of the inertial linear acceleration (window)
   double residual_rms_mps2 = 0.0;  // rms residual of the triplet equations
-  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();    // m/s^2, IMU frame
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();        // m/s^2, IMU frame
   Eigen::Vector2d gravity_tilt_rad = Eigen::Vector2d::Zero();  // about odom x and y
   double excited_time_s = 0.0;  // s of frames that added excited triplets
   long triplets = 0;            // accepted triplets
@@ -85,11 +85,11 @@ class ScaleEstimator {
 
   struct Frame {
     double t;
-    Eigen::Vector3d c;           // visual units, odom
+    Eigen::Vector3d c;  // visual units, odom
     Eigen::Matrix3d R_odom_imu;
-    Eigen::Vector3d l;           // m, odom: IMU position minus camera position
-    ImuDelta delta;              // from the previous frame, normalised to zero accel bias
-    bool delta_ok = false;       // valid, not saturated, consistent with the frame interval
+    Eigen::Vector3d l;      // m, odom: IMU position minus camera position
+    ImuDelta delta;         // from the previous frame, normalised to zero accel bias
+    bool delta_ok = false;  // valid, not saturated, consistent with the frame interval
   };
 
   int findFrame(double t_target, int before) const;
@@ -110,8 +110,8 @@ class ScaleEstimator {
   double rows_ = 0.0;       // number of equations
   double acc2_ = 0.0;       // forgotten sum of |linear acceleration|^2 per triplet
   Eigen::Vector3d acc_sum_ = Eigen::Vector3d::Zero();  // forgotten sum of linear accelerations
-  double acc_n_ = 0.0;      // forgotten number of triplets
-  Vec y_ = Vec::Zero();     // [1/s, ba/s, tilt/s]
+  double acc_n_ = 0.0;                                 // forgotten number of triplets
+  Vec y_ = Vec::Zero();                                // [1/s, ba/s, tilt/s]
   bool have_solution_ = false;
   ScaleEstimate est_;
 };
