@@ -595,12 +595,16 @@ struct Renderer::Impl {
       case Material::kFoliage: {
         // Leaf clusters with dark gaps between them: tri-planar noise (blended by the normal,
         // so no stripes where a single planar projection would be stretched).
-        const float ax = std::fabs(nx), ay = std::fabs(ny), az = std::fabs(nz);
+        // Planes with a small weight are skipped (sharpened weights, cheaper).
+        const float ax = std::max(std::fabs(nx) - 0.3f, 0.f),
+                    ay = std::max(std::fabs(ny) - 0.3f, 0.f);
+        const float az = std::max(std::fabs(nz) - 0.3f, 0.f);
         const float wsum = 1.f / (ax + ay + az + 1e-6f);
-        const float lf =
-            (ay * tfbm(X, Z, ts, 0.5f, 4, fp, 0.6f) + ax * tfbm(Y, Z, ts + 7, 0.5f, 4, fp, 0.6f) +
-             az * tfbm(X, Y, ts + 13, 0.5f, 4, fp, 0.6f)) *
-            wsum;
+        float lf = 0.f;
+        if (ay > 0.f) lf += ay * tfbm(X, Z, ts, 0.5f, 4, fp, 0.6f);
+        if (ax > 0.f) lf += ax * tfbm(Y, Z, ts + 7, 0.5f, 4, fp, 0.6f);
+        if (az > 0.f) lf += az * tfbm(X, Y, ts + 13, 0.5f, 4, fp, 0.6f);
+        lf *= wsum;
         alb = alb * (0.25f + 1.5f * smooth01(0.5f + 2.2f * lf));
         break;
       }
