@@ -138,6 +138,7 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
   }
   if (init_.initialised() && !buf_.empty() && visual_rate < kStillMaxVisualRateRadps) {
     const double tn = std::min(buf_.toImuTime(t), buf_.newestImu());
+    if (tn < last_still_update_imu_) last_still_update_imu_ = -1e300;  // clock went back
     ImuWindowStats w;
     if (tn - last_still_update_imu_ >= ip_.still_window_s &&
         imuWindowStats(buf_, tn - ip_.still_window_s, tn, ip_.still_block_s, &w) &&
@@ -241,6 +242,8 @@ void ImuFusion::resetVisual() {
   ground_.reset();
   have_prev_ = false;
   prev_ok_ = false;
+  have_first_frame_ = false;
+  t_last_imu_seen_cam_ = -1e300;
   up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
 }
 

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <fstream>
 #include <random>
+#include <sstream>
 
 #include "synthetic_motion.h"
 
@@ -268,6 +270,87 @@ TEST(ImuFusion, BadExtrinsicParameterIsReported) {
   const ImuFusionState& st = f.update(0.0, Eigen::Isometry3d::Identity(), true);
   EXPECT_NE(st.warning.find("T_cam_imu"), std::string::npos);
   EXPECT_TRUE(f.extrinsic().isApprox(Eigen::Isometry3d::Identity()));
+}
+
+// Real data: EuRoC V1_01 start (vehicle standing on the ground, rotors vibrating), IMU at
+// 200 Hz, cam0 stamps at 20 Hz, and a VO that reports "no motion" (identity poses). The IMU
+// must initialise, the gyro prior must say "not rotating", and no scale may be claimed.
+TEST(ImuFusion, EurocMicroStatic) {
+  const std::string root = std::string(TWV_SOURCE_DIR) + "/../shared/data/euroc_micro/mav0/";
+  std::ifstream fi(root + "imu0/data.csv"), fc(root + "cam0/data.csv");
+  if (!fi || !fc) GTEST_SKIP() << "no " << root << " (shared data not present)";
+  std::vector<ImuSample> imu;
+  std::string line;
+  while (std::getline(fi, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    std::string tok;
+    double v[7];
+    for (int i = 0; i < 7 && std::getline(ss, tok, ','); ++i) v[i] = std::stod(tok);
+    ImuSample s;
+    s.t = v[0] * 1e-9;
+    s.gyro = Eigen::Vector3d(v[1], v[2], v[3]);
+    s.accel = Eigen::Vector3d(v[4], v[5], v[6]);
+    imu.push_back(s);
+  }
+  std::vector<double> frames;
+  while (std::getline(fc, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    frames.push_back(std::stod(line.substr(0, line.find(','))) * 1e-9);
+  }
+  ASSERT_GT(frames.size(), 90u);
+  // Extrinsic from cam0/sensor.yaml T_BS (camera in body = IMU frame): T_cam_imu = T_BS^-1.
+  Eigen::Matrix4d T_BS;
+  T_BS << 0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975, 0.999557249008,
+      0.0149672133247, 0.025715529948, -0.064676986768, -0.0257744366974, 0.00375618835797,
+      0.999660727178, 0.00981073058949, 0, 0, 0, 1;
+  Eigen::Isometry3d T_imu_cam(T_BS);
+  ImuFusion f{ImuParams(), GroundParams(), ImuFusionOptions()};
+  f.setExtrinsic(T_imu_cam.inverse());
+  size_t next = 0;
+  double max_prior_deg = 0.0;
+  Eigen::Matrix3d R_acc = Eigen::Matrix3d::Identity();
+  double t_grav = -1.0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const double t = frames[k];
+    while (next < imu.size() && imu[next].t <= t + 0.006) f.addSample(imu[next++]);
+    if (k > 0) {
+      Eigen::Matrix3d R;
+      ASSERT_TRUE(f.rotationPrior(frames[k - 1], t, &R)) << k;
+      if (f.state().gravity_known) {  // bias initialised
+        max_prior_deg = std::max(max_prior_deg, rotationAngle(R) * 180.0 / M_PI);
+        R_acc = R_acc * R;
+      }
+    }
+    const ImuFusionState& st = f.update(t, Eigen::Isometry3d::Identity(), true);
+    if (t_grav < 0 && st.gravity_known) t_grav = t - frames[0];
+  }
+  const ImuFusionState& st = f.state();
+  const double drift_deg = rotationAngle(R_acc) * 180.0 / M_PI;
+  std::printf(
+      "EuRoC micro (%zu frames, %.2f s): gravity after %.2f s (still: %d), bias [%.4f %.4f %.4f] "
+      "rad/s "
+      "(sigma %.1e), gyro prior max %.4f deg/frame, accumulated %.3f deg; IMU scale valid %d "
+      "(excitation %.3f m/s^2), dropped %ld, warning '%s'\n",
+      frames.size(), frames.back() - frames[0], t_grav, st.gravity_from_still,
+      st.gyro_bias_radps.x(), st.gyro_bias_radps.y(), st.gyro_bias_radps.z(),
+      st.gyro_bias_sigma_radps, max_prior_deg, drift_deg, st.imu_scale.valid,
+      st.imu_scale.excitation_mps2, st.buffer.dropped(), st.warning.c_str());
+  EXPECT_TRUE(st.gravity_known);
+  EXPECT_TRUE(st.gravity_from_still);
+  EXPECT_LT(t_grav, 1.1);
+  // Ground truth: < 0.2 deg over the whole sequence. The rotors shake the gyro (0.08 rad/s
+  // rms at 200 Hz): ~0.07 deg of noise per 50 ms frame and ~0.6 deg (1 sigma) of angle random
+  // walk over 3.9 s, so these bounds are what a correct bias allows, not zero.
+  EXPECT_LT(max_prior_deg, 0.2);
+  EXPECT_LT(drift_deg, 0.6);
+  EXPECT_FALSE(st.imu_scale.valid);  // standing still: no scale information
+  EXPECT_LT(st.imu_scale.excitation_mps2, 0.15);
+  EXPECT_EQ(st.buffer.dropped(), 0);
+  EXPECT_TRUE(st.warning.empty()) << st.warning;
+  // odom z is up: the camera looks roughly horizontally (EuRoC cam0 faces forward).
+  const Eigen::Vector3d fwd_odom = st.R_odom_vis * Eigen::Vector3d::UnitZ();
+  EXPECT_LT(std::abs(fwd_odom.z()), 0.5);
 }
 
 }  // namespace

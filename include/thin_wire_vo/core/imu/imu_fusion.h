@@ -11,7 +11,9 @@
 //   fusion.state()                           gravity, R_odom_vis, scale (+ source, confidence),
 //                                            ground and camera height, counters, warning
 // Nothing here blocks or waits: without IMU samples every IMU output is simply unavailable and
-// the scale falls back to the camera height.
+// the scale falls back to the camera height. IMU samples that arrive after their image (ROS
+// latency) are covered up to max_extrapolation_s; beyond that the prior is refused for that
+// frame. Not thread-safe: feed samples and frames from one thread or under one mutex.
 #pragma once
 
 #include <Eigen/Core>
