@@ -35,40 +35,56 @@ bool imuWindowStats(const ImuBuffer& buf, double t0_imu, double t1_imu, double b
   out->gyro_std_radps = std::sqrt(vg / (n - 1.0));
   out->accel_std_mps2 = std::sqrt(va / (n - 1.0));
 
-  // Block means.
+  // Block means, and the spread of the samples within their block. The variance of the block
+  // means contains within-block noise / n: removing it (one-way ANOVA) leaves the
+  // low-frequency part, i.e. body motion, whatever the sensor's white noise or vibration.
   const double bs = block_s > 0.0 ? block_s : (t1_imu - t0_imu);
   std::vector<Eigen::Vector3d> bg, ba;
-  Eigen::Vector3d g = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero();
-  int cnt = 0;
-  long cur = -1;
-  auto flush = [&]() {
+  std::vector<int> bn;
+  double within_g = 0.0, within_a = 0.0;  // sum of squared deviations from the block means
+  size_t blk_first = first;
+  auto flush = [&](size_t end) {
+    const int cnt = static_cast<int>(end - blk_first);
     if (cnt == 0) return;
-    bg.push_back(g / cnt);
-    ba.push_back(a / cnt);
-    g.setZero();
-    a.setZero();
-    cnt = 0;
+    Eigen::Vector3d g = Eigen::Vector3d::Zero(), a = Eigen::Vector3d::Zero();
+    for (size_t i = blk_first; i < end; ++i) g += s[i].s.gyro, a += s[i].s.accel;
+    g /= cnt;
+    a /= cnt;
+    for (size_t i = blk_first; i < end; ++i) {
+      within_g += (s[i].s.gyro - g).squaredNorm();
+      within_a += (s[i].s.accel - a).squaredNorm();
+    }
+    bg.push_back(g);
+    ba.push_back(a);
+    bn.push_back(cnt);
+    blk_first = end;
   };
+  long cur = static_cast<long>(std::floor((s[first].s.t - out->t0_imu) / bs));
   for (size_t i = first; i < last; ++i) {
     const long blk = static_cast<long>(std::floor((s[i].s.t - out->t0_imu) / bs));
-    if (blk != cur) flush();
+    if (blk != cur) flush(i);
     cur = blk;
-    g += s[i].s.gyro;
-    a += s[i].s.accel;
-    ++cnt;
   }
-  flush();
+  flush(last);
   out->blocks = static_cast<int>(bg.size());
   if (bg.size() >= 2) {
     Eigen::Vector3d mg = Eigen::Vector3d::Zero(), ma = Eigen::Vector3d::Zero();
     for (size_t k = 0; k < bg.size(); ++k) mg += bg[k], ma += ba[k];
     mg /= bg.size();
     ma /= ba.size();
-    double sg = 0.0, sa = 0.0;
-    for (size_t k = 0; k < bg.size(); ++k)
-      sg += (bg[k] - mg).squaredNorm(), sa += (ba[k] - ma).squaredNorm();
-    out->gyro_block_std_radps = std::sqrt(sg / (bg.size() - 1.0));
-    out->accel_block_std_mps2 = std::sqrt(sa / (ba.size() - 1.0));
+    double sg = 0.0, sa = 0.0, inv_n = 0.0;
+    for (size_t k = 0; k < bg.size(); ++k) {
+      sg += (bg[k] - mg).squaredNorm();
+      sa += (ba[k] - ma).squaredNorm();
+      inv_n += 1.0 / bn[k];
+    }
+    const double nb = static_cast<double>(bg.size());
+    inv_n /= nb;  // mean of 1/n over the blocks
+    const double dof_within = std::max(1.0, n - nb);
+    const double noise_g = within_g / dof_within * inv_n;  // expected noise in a block mean
+    const double noise_a = within_a / dof_within * inv_n;
+    out->gyro_block_std_radps = std::sqrt(std::max(0.0, sg / (nb - 1.0) - noise_g));
+    out->accel_block_std_mps2 = std::sqrt(std::max(0.0, sa / (nb - 1.0) - noise_a));
   }
   return true;
 }
@@ -178,9 +194,10 @@ void GyroBiasTracker::propagate(double dt_s) {
   P_ += Eigen::Matrix3d::Identity() * q;
 }
 
-void GyroBiasTracker::updateStill(const Eigen::Vector3d& mean_gyro, int n) {
+void GyroBiasTracker::updateStill(const Eigen::Vector3d& mean_gyro, int n, double sample_sigma) {
   if (n <= 0 || !mean_gyro.allFinite()) return;
-  const double r = p_.gyro_noise_radps * p_.gyro_noise_radps / n;
+  const double sig = sample_sigma > 0.0 ? sample_sigma : p_.gyro_noise_radps;
+  const double r = sig * sig / n;
   const Eigen::Matrix3d S = P_ + Eigen::Matrix3d::Identity() * r;
   const Eigen::Matrix3d K = P_ * S.inverse();
   bias_ += K * (mean_gyro - bias_);

@@ -67,6 +67,33 @@ TEST(ImuInit, PhoneGradeNoiseAndSway) {
   }
 }
 
+// A noisy sensor (the synthetic suite's 0.005 rad/s/sqrt(Hz) and 0.05 m/s^2/sqrt(Hz) at
+// 200 Hz: 0.07 rad/s and 0.7 m/s^2 per sample) is still when it does not move: the white
+// noise is separated from motion by the within-block spread.
+TEST(ImuInit, HeavyWhiteNoiseIsStillNotMotion) {
+  ImuNoise n;
+  n.gyro_sigma = 0.005 * std::sqrt(200.0);
+  n.accel_sigma = 0.05 * std::sqrt(200.0);
+  n.gyro_bias = Eigen::Vector3d(0.004, -0.003, 0.005);
+  const Eigen::Vector3d up_true = kTilted.transpose() * Eigen::Vector3d::UnitZ();
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const GravityInit g = initFrom(simulateImu(standing(kTilted), 0.0, 3.0, 200.0, n, seed));
+    ASSERT_TRUE(g.ok);
+    EXPECT_TRUE(g.from_still) << seed;
+    EXPECT_LT(g.t_imu, 1.5) << seed;
+    // Mean of 200 samples: 0.05 m/s^2 per axis -> 0.3 deg, 0.005 rad/s per axis.
+    EXPECT_LT(angleDeg(g.up_imu, up_true), 1.0) << seed;
+    EXPECT_LT((g.gyro_bias - n.gyro_bias).norm(), 0.02) << seed;
+  }
+  // The same noise while walking is not still.
+  ImuParams p;
+  ImuBuffer b(p);
+  for (const auto& s : simulateImu(walking(0.03), 0.0, 2.0, 200.0, n)) b.insert(s);
+  ImuWindowStats w;
+  ASSERT_TRUE(imuWindowStats(b, 1.0, 2.0, p.still_block_s, &w));
+  EXPECT_FALSE(isStill(w, p, 1.0));
+}
+
 TEST(ImuInit, StillnessRejectsWalkingAndSteadyRotation) {
   ImuParams p;
   ImuNoise n;

@@ -17,8 +17,10 @@ struct ImuWindowStats {
   Eigen::Vector3d mean_accel = Eigen::Vector3d::Zero();  // m/s^2
   double gyro_std_radps = 0.0;  // sqrt(trace of the covariance) of the raw samples
   double accel_std_mps2 = 0.0;
-  int blocks = 0;                     // non-empty blocks of block_s
-  double gyro_block_std_radps = 0.0;  // same over the block means (motion, not vibration)
+  int blocks = 0;  // non-empty blocks of block_s
+  // Spread of the block means minus what the within-block noise explains: low-frequency body
+  // motion, not white noise or vibration.
+  double gyro_block_std_radps = 0.0;
   double accel_block_std_mps2 = 0.0;
   double max_gap_s = 0.0;
   int saturated = 0;  // samples with any saturation flag
@@ -82,8 +84,8 @@ class GyroBiasTracker {
   bool initialised() const { return init_; }
   // Random walk over dt_s.
   void propagate(double dt_s);
-  // Mean gyro over n still samples.
-  void updateStill(const Eigen::Vector3d& mean_gyro_radps, int n);
+  // Mean gyro over n still samples with a per-axis sample sigma (<= 0: gyro_noise_radps).
+  void updateStill(const Eigen::Vector3d& mean_gyro_radps, int n, double sample_sigma_radps = -1.0);
   // d: gyro delta integrated with bias(); R_imu0_imu1_visual: the same rotation from vision
   // (R_cam_imu^T R_cam0_cam1 R_cam_imu). false if rejected as an outlier or too short.
   bool updateVisual(const ImuDelta& d, const Eigen::Matrix3d& R_imu0_imu1_visual);
