@@ -1,22 +1,90 @@
 #include "thin_wire_vo/core/pipeline/pipeline.h"
 
 #include <cmath>
+#include <sstream>
+#include <utility>
 
+#include "thin_wire_vo/core/common/lie.h"
 #include "thin_wire_vo/core/common/timing.h"
+#include "thin_wire_vo/core/imu/imu_fusion.h"
+#include "thin_wire_vo/core/pipeline/visual_odometry.h"
+#include "thin_wire_vo/core/wires/wire_stage.h"
 
 namespace twv {
+namespace {
 
-// First version: input hygiene + edge stage. Tracking, mapping, IMU and wires are added by
-// their stages.
+ImuFusionOptions fusionOptions(const PipelineParams& p) {
+  ImuFusionOptions o;
+  o.use_imu = p.general.use_imu;
+  o.camera_height_m = p.general.camera_height_m;
+  o.camera_height_sigma_m = p.general.camera_height_sigma_m;
+  o.no_imu_warning_s = p.general.no_imu_warning_s;
+  return o;
+}
+
+// "x y z qx qy qz qw" -> pose; empty -> identity. false if malformed.
+bool parsePose(const std::string& s, Eigen::Isometry3d* T) {
+  T->setIdentity();
+  if (s.find_first_not_of(" \t") == std::string::npos) return true;
+  std::istringstream in(s);
+  double v[7];
+  for (double& x : v)
+    if (!(in >> x) || !std::isfinite(x)) return false;
+  std::string rest;
+  if (in >> rest) return false;
+  Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
+  if (q.norm() < 1e-6) return false;
+  T->linear() = q.normalized().toRotationMatrix();
+  T->translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  return true;
+}
+
+}  // namespace
+
+// Per frame: input hygiene -> gyro rotation prior -> visual odometry (vis frame, visual
+// units) -> IMU fusion (gravity-aligned odom, metric scale, ground) -> wires + alerts.
+// The VO stays in its own frame and units; odom = R_odom_vis * scale * vis. The scale
+// estimate may still move while it converges: the published trajectory is re-expressed with
+// the current scale (consistent as a whole) rather than integrating increments at a
+// changing scale.
 struct Pipeline::Impl {
-  explicit Impl(const PipelineParams& p) : params(p), detector(p.edges) {}
+  explicit Impl(const PipelineParams& p)
+      : params(p), vo(p), fusion(p.imu, p.ground, fusionOptions(p)), wires(p.wires) {
+    Eigen::Isometry3d T;
+    if (parsePose(p.imu.T_cam_imu, &T)) {
+      fusion.setExtrinsic(T);
+    } else {
+      extrinsic_warning = "imu/T_cam_imu is not 'x y z qx qy qz qw'; using identity";
+    }
+  }
   PipelineParams params;
   CameraModel cam;
   bool have_cam = false;
-  EdgeDetector detector;
-  EdgeMap edges;
+  VisualOdometry vo;
+  ImuFusion fusion;
+  WireStage wires;
+  std::string extrinsic_warning;
+  std::string imu_warning;
   double last_stamp = std::numeric_limits<double>::quiet_NaN();
   std::string pending_reset;
+  std::vector<Eigen::Vector3d> ground_pts;  // reused buffers
+  std::vector<double> ground_w;
+
+  // 3D edge points of the current frame in the vis frame for the ground-plane estimator.
+  void groundPoints(const EdgeMap& edges, const Eigen::Isometry3d& T_vis_cam) {
+    ground_pts.clear();
+    ground_w.clear();
+    const CameraModel& c = cam;
+    for (const EdgePoint& p : edges.points) {
+      if (p.filtered || !(p.inv_depth > 0.f) || !(p.inv_depth_sigma > 0.f) || p.matches < 2) continue;
+      if (p.inv_depth_sigma > 0.3f * p.inv_depth) continue;
+      const double z = 1.0 / p.inv_depth;
+      const Eigen::Vector3d X((p.pos_undist_px.x() - c.cx) / c.fx * z, (p.pos_undist_px.y() - c.cy) / c.fy * z, z);
+      ground_pts.push_back(T_vis_cam * X);
+      const double rel = p.inv_depth_sigma / p.inv_depth;
+      ground_w.push_back(1.0 / (0.01 + rel * rel));
+    }
+  }
 };
 
 Pipeline::Pipeline(const PipelineParams& params) : impl_(new Impl(params)) {}
@@ -29,29 +97,58 @@ bool Pipeline::setCamera(const CameraModel& cam, std::string* error) {
   }
   const CameraModel& c = impl_->cam;
   const bool changed = !impl_->have_cam || c.width != cam.width || c.height != cam.height ||
-                       c.fx != cam.fx || c.fy != cam.fy || c.cx != cam.cx || c.cy != cam.cy;
+                       c.fx != cam.fx || c.fy != cam.fy || c.cx != cam.cx || c.cy != cam.cy ||
+                       c.k1 != cam.k1 || c.k2 != cam.k2 || c.p1 != cam.p1 || c.p2 != cam.p2 ||
+                       c.k3 != cam.k3;
+  const bool first = !impl_->have_cam;
   impl_->cam = cam;
   impl_->have_cam = true;
-  if (changed) reset("camera model changed");
+  if (changed) {
+    impl_->vo.setCamera(cam);
+    impl_->wires.reset();
+    // The first model is not a change: no reset is reported for it.
+    if (!first) impl_->pending_reset = "camera model changed";
+  }
   return true;
 }
 
 const CameraModel& Pipeline::camera() const { return impl_->cam; }
 
-void Pipeline::addImu(const ImuSample&) {}
+void Pipeline::addImu(const ImuSample& s) {
+  if (impl_->params.general.use_imu) impl_->fusion.addSample(s);
+}
+
+void Pipeline::setImuExtrinsic(const Eigen::Isometry3d& T_cam_imu) {
+  impl_->fusion.setExtrinsic(T_cam_imu);
+  impl_->extrinsic_warning.clear();
+}
+
+const Eigen::Isometry3d& Pipeline::imuExtrinsic() const { return impl_->fusion.extrinsic(); }
+
+const std::string& Pipeline::imuWarning() const { return impl_->imu_warning; }
+
+void Pipeline::rescale(double factor) {
+  if (!(factor > 0.0) || !std::isfinite(factor)) return;
+  impl_->vo.rescale(factor);
+  impl_->fusion.rescaleVisual(factor);
+}
 
 FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameResult* out) {
   Impl& m = *impl_;
   if (!m.have_cam) return FrameStatus::kSkippedNoCamera;
-  if (gray.empty() || gray.type() != CV_8UC1 || gray.cols != m.cam.width ||
-      gray.rows != m.cam.height)
+  if (gray.empty() || gray.type() != CV_8UC1 || gray.cols != m.cam.width || gray.rows != m.cam.height)
     return FrameStatus::kSkippedBadImage;
   if (!std::isfinite(stamp_s)) return FrameStatus::kSkippedBadImage;
   if (!std::isnan(m.last_stamp)) {
     const double dt = stamp_s - m.last_stamp;
     if (dt == 0.0) return FrameStatus::kSkippedDuplicate;
-    if (dt < 0.0) reset("timestamp went backwards");
-    else if (dt > m.params.general.max_time_gap_s) reset("timestamp jumped forward");
+    if (dt < 0.0) {
+      // A replay loop or a clock reset: IMU samples of the old timeline are meaningless now.
+      reset("timestamp went backwards");
+      m.fusion.reset();
+    } else if (dt > m.params.general.max_time_gap_s) {
+      reset("timestamp jumped forward");
+    }
   }
   m.last_stamp = stamp_s;
 
@@ -60,16 +157,74 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
   out->reset_reason = m.pending_reset;
   m.pending_reset.clear();
   Stopwatch total;
+
+  // Gyro rotation from the tracking reference (keyframe) to this image.
   Stopwatch sw;
-  m.detector.detect(gray, m.edges);
-  m.edges.stamp = stamp_s;
-  out->times.edges = sw.ms();
-  const EdgeStats& st = m.detector.stats();
-  out->edge_points = st.kept_points;
-  out->chains = st.chains;
-  out->wire_candidate_points = st.wire_candidate_points;
-  out->edge_threshold = st.threshold;
-  out->state = TrackState::kInit;
+  const double t_ref = m.vo.trackingReferenceStamp();
+  if (m.params.general.use_imu && std::isfinite(t_ref)) {
+    Eigen::Matrix3d R_ref_cur;
+    if (m.fusion.rotationPrior(t_ref, stamp_s, &R_ref_cur)) {
+      // Information of the integrated rotation: bias uncertainty grows with the interval.
+      const double dt = std::abs(stamp_s - t_ref);
+      const double sigma_rad = 1e-3 + m.fusion.state().gyro_bias_sigma_radps * dt +
+                               m.params.imu.gyro_noise_radps * std::sqrt(dt * 0.005);
+      m.vo.setRotationPrior(R_ref_cur, 1.0 / (sigma_rad * sigma_rad));
+      out->rotation_prior = true;
+    }
+  }
+  double imu_ms = sw.ms();
+
+  m.vo.processFrame(stamp_s, gray, out);
+  const Eigen::Isometry3d T_vis_cam = out->T_odom_cam;
+  const Eigen::Vector3d v_vis = out->v_odom_mps;
+  const bool tracked = out->state == TrackState::kTracking;
+
+  // IMU fusion: gravity, scale, ground.
+  sw.restart();
+  m.groundPoints(m.vo.edges(), T_vis_cam);
+  const ImuFusionState& st = m.fusion.update(stamp_s, T_vis_cam, tracked, &m.ground_pts, &m.ground_w);
+  m.fusion.fill(out);
+  out->scale_imu = st.imu_scale.valid ? st.imu_scale.scale : std::numeric_limits<double>::quiet_NaN();
+  out->scale_imu_confidence = st.imu_scale.valid ? st.imu_scale.confidence : 0.0;
+  out->scale_height = st.scale_from_height;
+  out->scales_consistent = st.scales_consistent;
+  m.imu_warning = !m.extrinsic_warning.empty() ? m.extrinsic_warning : st.warning;
+  out->imu_warning = m.imu_warning;
+
+  // odom = R_odom_vis * scale * vis.
+  const double s = st.scale > 0.0 && std::isfinite(st.scale) ? st.scale : 1.0;
+  const Eigen::Matrix3d& R_ov = st.R_odom_vis;
+  Eigen::Isometry3d T_odom_cam = Eigen::Isometry3d::Identity();
+  T_odom_cam.linear() = R_ov * T_vis_cam.linear();
+  T_odom_cam.translation() = s * (R_ov * T_vis_cam.translation());
+  out->T_odom_cam = T_odom_cam;
+  out->v_odom_mps = s * (R_ov * v_vis);
+  Matrix6d G = Matrix6d::Zero();  // [t, r] in vis (visual units) -> odom (m)
+  G.topLeftCorner<3, 3>() = s * R_ov;
+  G.bottomRightCorner<3, 3>() = R_ov;
+  out->pose_cov = G * out->pose_cov * G.transpose();
+  Matrix6d Gt = Matrix6d::Identity();  // [v, w]: v in odom, w stays in cam
+  Gt.topLeftCorner<3, 3>() = s * R_ov;
+  out->twist_cov = Gt * out->twist_cov * Gt.transpose();
+  imu_ms += sw.ms();
+  out->times.imu = imu_ms;
+
+  // Wires.
+  WireFrameInput win;
+  win.stamp_s = stamp_s;
+  win.T_odom_cam = T_odom_cam;
+  win.gravity_known = st.gravity_known;
+  win.inv_depth_scale = 1.0 / s;
+  win.metric_scale = st.scale_source != ScaleSource::kNone;
+  win.scale_confidence = st.scale_confidence;
+  win.ground_z_m = st.ground_height_m;
+  win.camera_height_m = m.params.general.camera_height_m;
+  win.v_odom_mps = out->v_odom_mps;
+  WireFrameOutput wout;
+  m.wires.process(win, m.cam, m.vo.mutableEdges(), &wout);
+  out->wires = std::move(wout.wires);
+  out->alerts = std::move(wout.alerts);
+  out->times.wires = wout.stats.ms;
   out->times.total = total.ms();
   return FrameStatus::kProcessed;
 }
@@ -77,9 +232,11 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
 void Pipeline::reset(const std::string& reason) {
   impl_->pending_reset = reason;
   impl_->last_stamp = std::numeric_limits<double>::quiet_NaN();
+  impl_->vo.reset();
+  impl_->wires.reset();
 }
 
-const EdgeMap& Pipeline::edges() const { return impl_->edges; }
+const EdgeMap& Pipeline::edges() const { return impl_->vo.edges(); }
 const PipelineParams& Pipeline::params() const { return impl_->params; }
 
 }  // namespace twv

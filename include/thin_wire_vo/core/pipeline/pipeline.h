@@ -10,35 +10,10 @@
 #include "thin_wire_vo/core/common/camera.h"
 #include "thin_wire_vo/core/common/edge_map.h"
 #include "thin_wire_vo/core/common/params.h"
-#include "thin_wire_vo/core/edges/edge_detector.h"
+#include "thin_wire_vo/core/pipeline/pipeline_params.h"
 #include "thin_wire_vo/core/pipeline/types.h"
 
 namespace twv {
-
-struct GeneralParams {
-  bool use_imu = true;               // fuse the IMU when samples arrive (never blocks without)
-  double max_time_gap_s = 1.0;       // s, a larger forward jump between frames resets
-  double camera_height_m = 1.3;      // m, nominal camera height above ground (scale fallback)
-
-  template <class V>
-  void visit(V& v) {
-    v("use_imu", use_imu, "fuse the IMU when samples arrive; without samples runs visual-only");
-    v("max_time_gap_s", max_time_gap_s, "s, a forward time jump larger than this resets tracking");
-    v("camera_height_m", camera_height_m, "m, nominal camera height above the ground (scale fallback without IMU)");
-  }
-};
-
-struct PipelineParams {
-  GeneralParams general;
-  EdgeParams edges;
-  // Further stage groups (tracking, mapping, imu, wires) are added by their stages.
-
-  template <class V>
-  void visit(V& v) {
-    visitGroup(v, "general", general);
-    visitGroup(v, "edges", edges);
-  }
-};
 
 enum class FrameStatus {
   kProcessed,         // FrameResult filled; publish everything (alerts included)
@@ -56,14 +31,25 @@ class Pipeline {
   bool setCamera(const CameraModel& cam, std::string* error);
   const CameraModel& camera() const;
 
-  // IMU sample in the IMU frame; any order, validated (NaN/Inf dropped and counted).
+  // IMU sample in the IMU frame, stamped on the IMU clock (t_imu = t_cam + imu/time_offset_s);
+  // any order, validated (NaN/Inf, duplicates, saturation dropped and counted).
   void addImu(const ImuSample& s);
+  // IMU pose in the camera optical frame (dataset T_BS, tf); overrides imu/T_cam_imu.
+  void setImuExtrinsic(const Eigen::Isometry3d& T_cam_imu);
+  const Eigen::Isometry3d& imuExtrinsic() const;
+  // One line when the IMU is expected but unusable (no samples, gaps, bad config); else empty.
+  const std::string& imuWarning() const;
 
   // gray: CV_8UC1. Fills *out when kProcessed.
   FrameStatus processFrame(double stamp_s, const cv::Mat& gray, FrameResult* out);
 
-  // Forget motion and depth (keeps camera, IMU calibration and edge threshold).
+  // Forget motion, depth and wire tracks (keeps camera, IMU calibration, gravity, scale
+  // and edge threshold). The pose is kept: odom does not jump.
   void reset(const std::string& reason);
+
+  // Global scale hook: multiplies the VO's translations by `factor` and divides its inverse
+  // depths by it (the IMU fusion follows), so that map and trajectory stay consistent.
+  void rescale(double factor);
 
   // Edge map of the last processed frame (points with depth, labels).
   const EdgeMap& edges() const;

@@ -60,7 +60,13 @@ struct FrameResult {
 
   StageTimes times;
   int edge_points = 0, chains = 0, wire_candidate_points = 0;
-  int tracked_points = 0, matched_points = 0;
+  int tracked_points = 0, matched_points = 0;  // tracking: old points warped / inlier matches
+  int map_matched_points = 0;   // mapping: new points matched along the epipolar line
+  int depth_updates = 0;        // mapping: of which updated by a depth observation
+  double median_inv_depth = std::numeric_limits<double>::quiet_NaN();  // 1/visual unit, of the map
+  double tracking_rms_px = 0.0;  // px, RMS residual of the tracking inliers
+  bool keyframe = false;         // this frame became the VO keyframe
+  bool bootstrapped = false;     // the young map was re-solved by the bootstrap bundle here
   double edge_threshold = 0.0;
   double tracking_quality = 0.0;  // 0..1
 
@@ -71,7 +77,14 @@ struct FrameResult {
   bool imu_active = false;
   int imu_samples_dropped = 0;
   double camera_height_m = std::numeric_limits<double>::quiet_NaN();
-  double ground_height_m = std::numeric_limits<double>::quiet_NaN();  // ground z in odom
+  double ground_height_m = std::numeric_limits<double>::quiet_NaN();  // ground z in odom, m
+  // Both scale cues (m per visual unit), NaN when unavailable; the one in use is `scale`.
+  double scale_imu = std::numeric_limits<double>::quiet_NaN();
+  double scale_imu_confidence = 0.0;
+  double scale_height = std::numeric_limits<double>::quiet_NaN();
+  bool scales_consistent = true;  // false when both cues exist and disagree
+  bool rotation_prior = false;    // tracking used the gyro rotation prior this frame
+  std::string imu_warning;        // one line when the IMU is expected but unusable
 
   std::vector<WireTrack3D> wires;
   std::vector<WireAlertInfo> alerts;  // hazards now (empty = clear)

@@ -1,0 +1,84 @@
+// All parameters of the pipeline, one group per stage (config/default.yaml layout).
+#pragma once
+
+#include "thin_wire_vo/core/common/params.h"
+#include "thin_wire_vo/core/edges/edge_detector.h"
+#include "thin_wire_vo/core/imu/imu_params.h"
+#include "thin_wire_vo/core/mapping/bootstrap.h"
+#include "thin_wire_vo/core/mapping/depth_mapper.h"
+#include "thin_wire_vo/core/tracking/tracker.h"
+#include "thin_wire_vo/core/wires/wire_params.h"
+
+namespace twv {
+
+struct GeneralParams {
+  bool use_imu = true;               // fuse the IMU when samples arrive (never blocks without)
+  double max_time_gap_s = 1.0;       // s, a larger forward jump between frames resets
+  double camera_height_m = 1.3;      // m, nominal camera height above ground (scale fallback)
+  double camera_height_sigma_m = 0.1;  // m, how well that height is known (person, posture)
+  double no_imu_warning_s = 1.0;     // s of frames without IMU data (use_imu on) before warning
+
+  template <class V>
+  void visit(V& v) {
+    v("use_imu", use_imu, "fuse the IMU when samples arrive; without samples runs visual-only");
+    v("max_time_gap_s", max_time_gap_s, "s, a forward time jump larger than this resets tracking");
+    v("camera_height_m", camera_height_m, "m, nominal camera height above the ground (scale fallback without IMU)");
+    v("camera_height_sigma_m", camera_height_sigma_m, "m, uncertainty of camera_height_m (person, posture)");
+    v("no_imu_warning_s", no_imu_warning_s, "s of frames without IMU samples (use_imu true) before a warning");
+  }
+};
+
+// Visual-odometry policy of the pipeline: keyframes and what to do when tracking fails.
+// Each image is tracked against the current keyframe (not simply the previous image), so
+// that a slow or still camera does not accumulate frame-to-frame drift and depth is
+// triangulated over the longer keyframe baseline; every image still gets a full depth map
+// (propagated from the keyframe and updated with the keyframe -> image observation).
+struct VoParams {
+  double kf_max_translation_rel = 0.03;  // new keyframe when |t| x median inverse depth exceeds this
+  double kf_max_rotation_deg = 5.0;      // deg, new keyframe when the rotation from the keyframe exceeds this
+  double kf_min_quality = 0.45;          // new keyframe when the tracking quality falls below this
+  double kf_max_age_s = 3.0;             // s, new keyframe at least this often
+  int min_init_points = 150;          // edge points a frame needs to (re)initialise the map
+  double recover_window_s = 0.5;      // s, after a failure keep trying against the last good map this long
+  double extrapolate_window_s = 0.25; // s, while lost the pose follows the constant-velocity model this long, then holds
+  bool retry_without_prior = true;    // on failure retry tracking from zero motion before declaring loss
+
+  template <class V>
+  void visit(V& v) {
+    v("kf_max_translation_rel", kf_max_translation_rel, "a new keyframe is taken when the translation from the keyframe x median inverse depth exceeds this");
+    v("kf_max_rotation_deg", kf_max_rotation_deg, "deg, a new keyframe is taken when the rotation from the keyframe exceeds this");
+    v("kf_min_quality", kf_min_quality, "0..1, a new keyframe is taken when the tracking quality falls below this");
+    v("kf_max_age_s", kf_max_age_s, "s, a new keyframe is taken at least this often");
+    v("min_init_points", min_init_points, "edge points a frame needs to (re)initialise the depth map");
+    v("recover_window_s", recover_window_s, "s, after a tracking failure the last good map is tried this long before re-initialising");
+    v("extrapolate_window_s", extrapolate_window_s, "s, while lost the pose follows the constant-velocity model this long, then holds");
+    v("retry_without_prior", retry_without_prior, "on failure retry tracking from zero motion before declaring the frame lost");
+  }
+};
+
+struct PipelineParams {
+  GeneralParams general;
+  EdgeParams edges;
+  TrackingParams tracking;
+  MappingParams mapping;
+  BootstrapParams bootstrap;
+  VoParams vo;
+  ImuParams imu;
+  GroundParams ground;
+  WireParams wires;
+
+  template <class V>
+  void visit(V& v) {
+    visitGroup(v, "general", general);
+    visitGroup(v, "edges", edges);
+    visitGroup(v, "tracking", tracking);
+    visitGroup(v, "mapping", mapping);
+    visitGroup(v, "bootstrap", bootstrap);
+    visitGroup(v, "vo", vo);
+    visitGroup(v, "imu", imu);
+    visitGroup(v, "ground", ground);
+    visitGroup(v, "wires", wires);
+  }
+};
+
+}  // namespace twv
