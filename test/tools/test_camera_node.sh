@@ -184,5 +184,35 @@ expect_error "not a video" "cannot decode video file" _device:="$CALIB"
 expect_error "missing calibration" "cannot load the calibration" _device:="$TMP/clip.avi" _camera_info_url:=file:///no/such.yaml
 expect_error "bad encoding" "~encoding must be" _device:="$TMP/clip.avi" _encoding:=yuv422
 
+# 4. launch/live.launch (camera_node + detector nodelet) on the clip, when the detector is
+#    built in this build dir: the detector publishes an alert array for every frame.
+if [ -f "$BUILD/devel/lib/libthin_wire_vo_nodelet.so" ]; then
+  roslaunch thin_wire_vo live.launch device:="$TMP/clip.avi" loop:=true fps:=10 use_imu:=false \
+    output:=log > "$TMP/live.log" 2>&1 &
+  LIVE_PID=$!
+  /usr/bin/python3 - <<'EOF'
+import sys, time, rospy
+from thin_wire_vo.msg import WireAlertArray
+rospy.init_node("live_check", anonymous=True)
+got = []
+rospy.Subscriber("/thin_wire_vo/alerts", WireAlertArray, lambda m: got.append(m.header.stamp.to_sec()))
+t_end = time.time() + 40
+while time.time() < t_end and len(got) < 20:
+    time.sleep(0.1)
+print("     live.launch: %d alert arrays received" % len(got))
+sys.exit(0 if len(got) >= 20 else 1)
+EOF
+  rc=$?
+  kill -INT "$LIVE_PID" 2>/dev/null
+  wait "$LIVE_PID" 2>/dev/null
+  if [ $rc -eq 0 ]; then
+    ok "live.launch: camera_node -> detector -> /thin_wire_vo/alerts"
+  else
+    bad "live.launch: no alerts: $(grep -E "ERROR|FATAL" "$TMP/live.log" | head -3)"
+  fi
+else
+  echo "skip live.launch check: the detector nodelet is not built in $BUILD"
+fi
+
 echo "$PASS passed, $FAIL failed"
 [ $FAIL -eq 0 ]
