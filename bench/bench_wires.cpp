@@ -32,18 +32,18 @@ const Sequence& sequence() {
   static Sequence seq = [] {
     Sequence s;
     Scene scene;
-    scene.addTexture({12, -6, 0}, {0, 12, 0}, {0, 0, 5}, 130, 0.4, 1);   // facade ahead
-    scene.addTexture({3, -6, 0}, {9, 0, 0}, {0, 0, 5}, 35, 0.4, 2);      // facade, right side
-    scene.addTexture({3, 6, 0}, {9, 0, 0}, {0, 0, 5}, 35, 0.4, 3);       // facade, left side
+    scene.addTexture({12, -6, 0}, {0, 12, 0}, {0, 0, 5}, 130, 0.4, 1);      // facade ahead
+    scene.addTexture({3, -6, 0}, {9, 0, 0}, {0, 0, 5}, 35, 0.4, 2);         // facade, right side
+    scene.addTexture({3, 6, 0}, {9, 0, 0}, {0, 0, 5}, 35, 0.4, 3);          // facade, left side
     scene.addTexture({1.5, -6, 0}, {10.5, 0, 0}, {0, 12, 0}, 210, 0.3, 4);  // ground
-    scene.add(catenary({6, -3, 2.1}, {6, 3, 2.1}, 0.2), true, true);     // head-height wire
+    scene.add(catenary({6, -3, 2.1}, {6, 3, 2.1}, 0.2), true, true);        // head-height wire
     scene.add(catenary({8, -2.5, 1.5}, {8.5, 2.5, 1.5}, 0.1), true, true);  // torso-height cable
-    scene.add(segment({12, -2, 2.5}, {12, 2, 2.5}), true, true);         // facade strip
-    scene.add(segment({5, -3, 0.12}, {5, 3, 0.12}), true, true);         // kerb
+    scene.add(segment({12, -2, 2.5}, {12, 2, 2.5}), true, true);            // facade strip
+    scene.add(segment({5, -3, 0.12}, {5, 3, 0.12}), true, true);            // kerb
     const int n = 60;
     for (int k = 0; k < n; ++k) {
-      const Eigen::Isometry3d T = cameraPose({kSpeed * kDt * k, 0.0, 1.3 + 0.02 * std::sin(4 * M_PI * kDt * k)},
-                                             0.0, 0.08);
+      const Eigen::Isometry3d T =
+          cameraPose({kSpeed * kDt * k, 0.0, 1.3 + 0.02 * std::sin(4 * M_PI * kDt * k)}, 0.0, 0.08);
       EdgeMap m;
       testing_scene::renderScene(scene, s.cam, T, 100 + k, testing_scene::RenderOptions(), &m);
       int cand = 0;

@@ -110,8 +110,8 @@ HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, do
   g.height_m = c.h;
   g.level = c.h >= p.head_min_height_m ? kLevelHead : kLevelTorso;
   g.bearing_rad = std::atan2(cl.b, std::max(cl.a, 1e-3));
-  g.time_to_contact_s = wf.speed_mps > 0.0 ? g.distance_m / wf.speed_mps
-                                           : std::numeric_limits<double>::infinity();
+  g.time_to_contact_s =
+      wf.speed_mps > 0.0 ? g.distance_m / wf.speed_mps : std::numeric_limits<double>::infinity();
   return g;
 }
 

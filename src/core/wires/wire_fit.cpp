@@ -8,10 +8,11 @@
 namespace twv {
 namespace {
 
-constexpr double kHuberK = 1.5;          // Huber threshold, in robust-scale units
+constexpr double kHuberK = 1.5;  // Huber threshold, in robust-scale units
 constexpr int kIrlsIterations = 6;
-constexpr double kRidge = 1e-6;          // relative Tikhonov weight toward a fronto-parallel plane
-constexpr double kMinSagExtentM = 1.0;   // m, below this extent a sag cannot be told from noise
+constexpr double kRidge = 1e-6;         // relative Tikhonov weight toward a fronto-parallel plane
+constexpr double kMinSagExtentM = 1.0;  // m, below this extent a sag cannot be told from noise
+constexpr double kRidgePriorPx = 3.0;   // px, prior sigma of a ridge's edge offset (half width)
 
 double medianOf(std::vector<double>* v) {
   if (v->empty()) return 0.0;
@@ -258,6 +259,207 @@ bool fitWireCurve(const std::vector<Eigen::Vector3d>& pts_odom, const std::vecto
   if (rms_z_m) *rms_z_m = std::sqrt(ez / sw);
   if (rms_lat_m) *rms_lat_m = std::sqrt(el / sw);
   *curve = cv;
+  return true;
+}
+
+bool triangulateWireCurve(const std::vector<const RayBundle*>& views, const WireCurve& init,
+                          const WireCurve& prior, double sigma_ang_rad, double prior_sigma_d_m,
+                          double prior_sigma_angle_rad, WireCurve* out, double* sigma_d_m,
+                          double* chi2_out) {
+  // Rays in the model frame of `init`.
+  const Eigen::Matrix3d Rt = init.R_odom_model.transpose();
+  std::vector<Eigen::Vector3d> C, D, O;
+  int nviews = 0;
+  int ridge_pos = 0, ridge_neg = 0;  // rays whose gradient points up / down (model frame)
+  Eigen::Vector3d cmin = Eigen::Vector3d::Constant(1e300), cmax = -cmin;
+  for (const RayBundle* v : views) {
+    if (!v || v->dirs_odom.empty()) continue;
+    ++nviews;
+    const Eigen::Vector3d c = Rt * (v->center_odom - init.t_odom_model);
+    cmin = cmin.cwiseMin(c);
+    cmax = cmax.cwiseMax(c);
+    const bool has_ridge = v->ridge_odom.size() == v->dirs_odom.size();
+    for (size_t i = 0; i < v->dirs_odom.size(); ++i) {
+      C.push_back(c);
+      D.push_back(Rt * v->dirs_odom[i]);
+      O.push_back(has_ridge ? Eigen::Vector3d(Rt * v->ridge_odom[i]) : Eigen::Vector3d::Zero());
+      if (O.back().z() > 1e-6) ++ridge_pos;
+      if (O.back().z() < -1e-6) ++ridge_neg;
+    }
+  }
+  const int n = static_cast<int>(D.size());
+  if (nviews < 2 || n < 10 || (cmax - cmin).norm() < 0.02) return false;  // no parallax
+
+  // Plane n(phi).q_xy = d with n = (cos phi, sin phi); the wire runs along t = (-sin, cos).
+  // Start from init; the prior's plane expressed in init's model coordinates.
+  const double phi_start = std::atan2(-init.dir_xy.x(), init.dir_xy.y());
+  const double d_start =
+      Eigen::Vector2d(std::cos(phi_start), std::sin(phi_start)).dot(init.origin_xy);
+  const Eigen::Vector2d dir_p = (Rt * prior.directionOdom()).head<2>().normalized();
+  const double phi0 = std::atan2(-dir_p.x(), dir_p.y());
+  const Eigen::Vector3d q_p =
+      Rt * (prior.pointOdom(0.5 * (prior.s_min + prior.s_max)) - init.t_odom_model);
+  const double d0 = Eigen::Vector2d(std::cos(phi0), std::sin(phi0)).dot(q_p.head<2>());
+  std::vector<double> sw(n, 0.0), h(n, 1.0), ss(n), zz(n), aa(n, 0.0);
+  std::vector<uint8_t> valid(n, 0);
+  // Linear part: z = c0 + c1 s + c2 s^2 + kappa a_i. kappa (px) is the offset of the edges
+  // from the ridge's centre line along their image gradient: a thin wire gives two edges of
+  // opposite gradient 2 kappa apart, and which of them a view holds changes from frame to
+  // frame. Unmodelled, that switch is a bias of ~kappa/f rad per view, as large as the
+  // parallax a metre of walking gives at 6 m. Estimated only if rays of both gradient
+  // directions are present (else it is confounded with depth), with a weak prior.
+  const bool fit_kappa = ridge_pos >= 3 && ridge_neg >= 3;
+  Eigen::Vector4d coef = Eigen::Vector4d::Zero();
+  int order = 1;
+
+  // Cuts the rays with the plane.
+  auto cut = [&](double phi, double d, bool) {
+    const Eigen::Vector2d nn(std::cos(phi), std::sin(phi)), tt(-std::sin(phi), std::cos(phi));
+    for (int i = 0; i < n; ++i) {
+      const double den = nn.dot(D[i].head<2>());
+      const double lam = std::abs(den) > 1e-3 ? (d - nn.dot(C[i].head<2>())) / den : -1.0;
+      valid[i] = lam > 0.2 && lam < 80.0;  // m, in front, not grazing
+      if (!valid[i]) continue;
+      const Eigen::Vector3d q = C[i] + lam * D[i];
+      ss[i] = tt.dot(q.head<2>());
+      zz[i] = q.z();
+      // d(cut z)/d(kappa) for the ray moved by kappa O_i, the cut staying on the plane.
+      aa[i] = fit_kappa ? lam * (O[i].z() - D[i].z() * nn.dot(O[i].head<2>()) / den) : 0.0;
+      // Angular residuals: the sigma follows the cut distance at every evaluation (weights
+      // frozen at the previous iterate would make planes nearer the camera look cheaper).
+      const double sg = lam * sigma_ang_rad;
+      sw[i] = 1.0 / (sg * sg);
+    }
+  };
+  // Parabola (or line) fit of the cut points; residual vector incl. priors; returns cost.
+  auto residuals = [&](double phi, double d, Eigen::VectorXd* e) {
+    double smin = 1e300, smax = -1e300;
+    for (int i = 0; i < n; ++i)
+      if (valid[i]) smin = std::min(smin, ss[i]), smax = std::max(smax, ss[i]);
+    Eigen::Matrix4d N = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d b = Eigen::Vector4d::Zero();
+    for (int i = 0; i < n; ++i) {
+      if (!valid[i]) continue;
+      const double w = sw[i] * h[i];
+      const Eigen::Vector4d f(1.0, ss[i], ss[i] * ss[i], aa[i]);
+      N += w * f * f.transpose();
+      b += w * zz[i] * f;
+    }
+    order = smax - smin >= kMinSagExtentM ? 2 : 1;
+    // Unknowns used: c0, c1, (c2), (kappa); the others are pinned at 0.
+    int idx[4], m = 0;
+    idx[m++] = 0;
+    idx[m++] = 1;
+    if (order == 2) idx[m++] = 2;
+    if (fit_kappa) idx[m++] = 3;
+    N(3, 3) += 1.0 / (kRidgePriorPx * kRidgePriorPx);
+    Eigen::MatrixXd Ns(m, m);
+    Eigen::VectorXd bs(m);
+    for (int r = 0; r < m; ++r) {
+      bs(r) = b(idx[r]);
+      for (int c = 0; c < m; ++c) Ns(r, c) = N(idx[r], idx[c]);
+    }
+    Ns += 1e-12 * Ns.trace() * Eigen::MatrixXd::Identity(m, m);
+    const Eigen::VectorXd xs = Ns.ldlt().solve(bs);
+    coef.setZero();
+    for (int r = 0; r < m; ++r) coef(idx[r]) = xs(r);
+    e->resize(n + 3);
+    for (int i = 0; i < n; ++i) {
+      const double r =
+          valid[i] ? zz[i] - (coef[0] + ss[i] * (coef[1] + ss[i] * coef[2]) + coef[3] * aa[i])
+                   : 0.0;
+      (*e)(i) = std::sqrt(sw[i] * h[i]) * r;
+    }
+    double dphi = phi - phi0;
+    dphi = std::atan2(std::sin(dphi), std::cos(dphi));
+    (*e)(n) = (d - d0) / prior_sigma_d_m;
+    (*e)(n + 1) = dphi / prior_sigma_angle_rad;
+    (*e)(n + 2) = coef[3] / kRidgePriorPx;
+    return e->squaredNorm();
+  };
+
+  double phi = phi_start, d = d_start;
+  Eigen::VectorXd e, e1, e2;
+  Eigen::Matrix<double, Eigen::Dynamic, 2> J(n + 3, 2);
+  double mu = 1e-6;
+  for (int it = 0; it < 8; ++it) {
+    cut(phi, d, true);
+    if (it >= 2) {  // Huber weights once the solution is close
+      residuals(phi, d, &e);
+      for (int i = 0; i < n; ++i) {
+        const double a = std::abs(e(i)) / std::sqrt(h[i]);
+        h[i] = a <= 2.0 ? 1.0 : 2.0 / a;
+      }
+    }
+    const double hp = 1e-4, hd = 1e-3 * std::max(1.0, std::abs(d));
+    cut(phi + hp, d, false);
+    residuals(phi + hp, d, &e1);
+    cut(phi, d + hd, false);
+    residuals(phi, d + hd, &e2);
+    cut(phi, d, false);
+    const double cost0 = residuals(phi, d, &e);
+    J.col(0) = (e1 - e) / hp;
+    J.col(1) = (e2 - e) / hd;
+    const Eigen::Matrix2d H = J.transpose() * J;
+    const Eigen::Vector2d g = J.transpose() * e;
+    bool improved = false;
+    for (int tries = 0; tries < 5 && !improved; ++tries) {
+      const Eigen::Vector2d step = -(H + mu * H.diagonal().asDiagonal().toDenseMatrix() +
+                                     1e-12 * Eigen::Matrix2d::Identity())
+                                        .ldlt()
+                                        .solve(g);
+      if (!step.allFinite()) return false;
+      cut(phi + step(0), d + step(1), false);
+      Eigen::VectorXd et;
+      const double c1 = residuals(phi + step(0), d + step(1), &et);
+      if (c1 <= cost0) {
+        phi += step(0);
+        d += step(1);
+        mu = std::max(1e-9, mu * 0.3);
+        improved = true;
+        if (step.cwiseAbs().maxCoeff() < 1e-6) it = 100;  // converged
+      } else {
+        mu *= 10.0;
+      }
+    }
+    if (!improved) break;
+  }
+  // Final state, covariance of (phi, d).
+  cut(phi, d, true);
+  const double cost = residuals(phi, d, &e);
+  int nv = 0;
+  for (int i = 0; i < n; ++i) nv += valid[i];
+  if (nv < 10) return false;
+  const double hp = 1e-4, hd = 1e-3 * std::max(1.0, std::abs(d));
+  cut(phi + hp, d, false);
+  residuals(phi + hp, d, &e1);
+  cut(phi, d + hd, false);
+  residuals(phi, d + hd, &e2);
+  cut(phi, d, false);
+  residuals(phi, d, &e);
+  J.col(0) = (e1 - e) / hp;
+  J.col(1) = (e2 - e) / hd;
+  const Eigen::Matrix2d H = J.transpose() * J;
+  if (!(std::abs(H.determinant()) > 0.0)) return false;
+  const double chi2 = (cost - e(n) * e(n) - e(n + 1) * e(n + 1) - e(n + 2) * e(n + 2)) /
+                      std::max(1, nv - 5 - (fit_kappa ? 1 : 0));
+  const Eigen::Matrix2d cov = H.inverse() * std::max(1.0, chi2);
+  if (sigma_d_m) *sigma_d_m = std::sqrt(std::max(0.0, cov(1, 1)));
+  if (chi2_out) *chi2_out = chi2;
+
+  WireCurve c = init;
+  const Eigen::Vector2d nn(std::cos(phi), std::sin(phi)), tt(-std::sin(phi), std::cos(phi));
+  c.origin_xy = d * nn;
+  c.dir_xy = tt;
+  c.z_poly = coef.head<3>();
+  double smin = 1e300, smax = -1e300;
+  for (int i = 0; i < n; ++i)
+    if (valid[i] && h[i] > 0.5) smin = std::min(smin, ss[i]), smax = std::max(smax, ss[i]);
+  if (!(smax > smin)) return false;
+  c.s_min = smin;
+  c.s_max = smax;
+  if (!c.origin_xy.allFinite() || !c.z_poly.allFinite()) return false;
+  *out = c;
   return true;
 }
 

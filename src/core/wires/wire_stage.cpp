@@ -16,10 +16,28 @@ constexpr int kObsSamples = 24;     // curve samples an observation leaves in it
 constexpr int kGateSamples = 9;     // curve samples used by the merge/association gates
 constexpr int kOutputSamples = 32;  // polyline of a reported wire
 constexpr size_t kMaxTracks = 64;
-constexpr size_t kMaxFitSamples = 120;   // depth samples per plane fit (strided beyond)
-constexpr size_t kMaxCurvePoints = 120;  // back-projected points per curve fit
+constexpr size_t kMaxFitSamples = 120;     // depth samples per plane fit (strided beyond)
+constexpr size_t kMaxCurvePoints = 120;    // back-projected points per curve fit
 constexpr size_t kMaxIsolationScans = 48;  // scan lines across a fragment
+constexpr size_t kRaysPerView = 16;        // rays a chain contributes to a view (triangulation)
+constexpr size_t kGatePoints = 16;         // image points of a chain tested by the image gate
+constexpr int kProjSamples = 48;         // samples of a track's curve projected for the image gate
 constexpr double kIsolationDecay = 0.9;  // per observation, of the behind/same counts
+constexpr size_t kMaxTentatives = 32;
+constexpr double kTentativeMinLengthPx =
+    30.0;                                   // px, image extent of a chain that starts a tentative
+constexpr double kTentativeMaxSlope = 0.7;  // |dy/dx| in the image (35 deg)
+constexpr double kTentativeGateGrowthPxps = 60.0;  // px/s, gate growth while a tentative is unseen
+constexpr size_t kTentativeMinViews = 6;
+constexpr double kTentativeMinBaselineM = 0.2;  // m, camera travel over the views
+constexpr double kTentativeRetryS = 0.1;        // s, between triangulation attempts
+constexpr double kTentativeTimeoutS = 0.3;      // s, unseen
+constexpr double kTentativeMaxAgeS = 5.0;       // s, without triangulating
+constexpr double kTentativeMaxChi2 = 9.0;       // normalised ray cost of an accepted triangulation
+constexpr double kTentativeMaxSigmaRel =
+    0.1;  // plane-offset sigma / range of an accepted triangulation
+constexpr int kMaxAttemptsPerFrame = 3;
+constexpr double kRetriangulateM = 0.08;  // m of camera travel between track triangulations
 
 // A group of candidate chains believed to be one wire, fitted in 3D.
 struct Fragment {
@@ -30,9 +48,12 @@ struct Fragment {
   WireCurve curve;
   std::vector<Eigen::Vector3d> pts_odom;  // back-projected chain points (fitted depth)
   std::vector<int> pts_point;             // their point ids
-  double range_m = 0.0;    // median depth, m
-  double rel_sigma = 0.0;  // relative depth sigma of the fit at the median point
+  double range_m = 0.0;                   // median depth, m
+  double rel_sigma = 0.0;                 // relative depth sigma of the fit at the median point
   int behind = 0, same = 0;  // isolation evidence (background edges behind / on the same surface)
+  bool has_depth = false;    // false: a chain seen in the image only (no usable depth fit)
+  RayBundle rays;            // its view: camera centre + rays (triangulation)
+  std::vector<Eigen::Vector2f> img_px, img_tan;  // subsampled ideal-image points + unit tangents
 };
 
 struct ObsRecord {
@@ -44,15 +65,21 @@ struct ObsRecord {
 struct Track {
   uint32_t id = 0;
   Eigen::Matrix3d R_odom_model = Eigen::Matrix3d::Identity();
-  WireCurve curve;
+  WireCurve curve;        // best estimate (triangulated when possible)
+  WireCurve curve_depth;  // from the per-point depths of the recent observations
+  bool triangulated = false;
+  double sigma_d = 0.0;  // m, plane-offset sigma of the triangulation
+  Eigen::Vector3d last_tri_center = Eigen::Vector3d::Zero();  // camera centre at the last solution
   std::deque<ObsRecord> obs;
+  std::deque<RayBundle> views;
   uint32_t hits = 0;  // bit i: observed i frames ago
   double last_seen = 0.0, last_out_of_view = -1e300;
   double iso_behind = 0.0, iso_same = 0.0;
   double rel_sigma = 1.0, range_m = 0.0;
   bool confirmed_once = false, confirmed = false;
   bool observed_now = false;
-  std::vector<int> frame_points;  // point ids observed this frame (labelling)
+  std::vector<int> frame_points;             // point ids observed this frame (labelling)
+  std::vector<const Fragment*> frame_loose;  // depth-free chains observed this frame
   AlertStateMachine alert;
   HazardGeometry geo;
 
@@ -61,6 +88,16 @@ struct Track {
     const int w = std::min(std::max(window, 1), 31);
     return static_cast<int>(std::bitset<32>(hits & ((1u << w) - 1u)).count());
   }
+};
+
+// A candidate chain followed in the image only (no depth yet).
+struct Tentative {
+  std::deque<RayBundle> views;                          // one per frame seen
+  std::vector<std::vector<Eigen::Vector3d>> last_dirs;  // last view's rays, per chain (prediction)
+  double first_stamp = 0.0, last_stamp = 0.0;
+  uint32_t hits = 0;  // bit i: seen i frames ago
+  double next_attempt = 0.0;
+  std::vector<const struct Fragment*> frame_chains;  // chains seen this frame
 };
 
 double medianOf(std::vector<double> v) {
@@ -100,9 +137,12 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   nonneg("alert_hold_s", p.alert_hold_s);
   nonneg("isolation_exclude_px", p.isolation_exclude_px);
   if (e.tellp() == 0) {
-    if (!(p.max_depth_m > p.min_depth_m)) e << "wires/max_depth_m must exceed wires/min_depth_m";
-    else if (p.min_fit_points < 4) e << "wires/min_fit_points must be >= 4";
-    else if (!(p.torso_min_height_m < p.head_min_height_m && p.head_min_height_m < p.head_max_height_m))
+    if (!(p.max_depth_m > p.min_depth_m))
+      e << "wires/max_depth_m must exceed wires/min_depth_m";
+    else if (p.min_fit_points < 4)
+      e << "wires/min_fit_points must be >= 4";
+    else if (!(p.torso_min_height_m < p.head_min_height_m &&
+               p.head_min_height_m < p.head_max_height_m))
       e << "wires: need torso_min_height_m < head_min_height_m < head_max_height_m";
     else if (p.confirm_hits > p.confirm_window || p.confirm_window > 31)
       e << "wires: need confirm_hits <= confirm_window <= 31";
@@ -142,6 +182,8 @@ struct WireStage::Impl {
 
   // Scratch (reused).
   std::vector<int> chain_slot;  // chain id -> fragment index this frame
+  std::vector<Tentative> tentatives;
+  std::vector<uint8_t> loose_used;
   std::vector<double> wbuf, depth;
   std::vector<int> outliers;
   std::vector<DepthSample> sub_samples;
@@ -149,6 +191,7 @@ struct WireStage::Impl {
 
   void resetTracks() {
     tracks.clear();
+    tentatives.clear();
     have_v = false;
     have_walk = false;
   }
@@ -200,7 +243,8 @@ struct WireStage::Impl {
     outliers.clear();
     for (size_t i = 0; i < ns; ++i) {
       const DepthSample& d = f->samples[i];
-      if (std::abs(d.rho - f->plane.rho(d.ray)) > thr * d.sigma) outliers.push_back(f->sample_points[i]);
+      if (std::abs(d.rho - f->plane.rho(d.ray)) > thr * d.sigma)
+        outliers.push_back(f->sample_points[i]);
     }
     std::sort(outliers.begin(), outliers.end());
     const Eigen::Isometry3d& T = in->T_odom_cam;
@@ -262,24 +306,141 @@ struct WireStage::Impl {
         return false;
       }
     }
+    f->has_depth = true;
+    makeView(f, f->pts_point);
     return true;
+  }
+
+  // The view of a fragment: rays (triangulation) and image samples (image gate).
+  void makeView(Fragment* f, const std::vector<int>& ids) const {
+    f->rays.stamp = in->stamp_s;
+    f->rays.center_odom = in->T_odom_cam.translation();
+    f->rays.dirs_odom.clear();
+    f->rays.ridge_odom.clear();
+    f->img_px.clear();
+    f->img_tan.clear();
+    if (ids.empty()) return;
+    const Eigen::Matrix3d R = in->T_odom_cam.linear();
+    const size_t nr = std::min(ids.size(), kRaysPerView);
+    for (size_t k = 0; k < nr; ++k) {
+      const EdgePoint& e = edges->points[ids[(k * (ids.size() - 1)) / std::max<size_t>(1, nr - 1)]];
+      const Eigen::Vector3d r = rayOf(e);
+      const double rn = r.norm();
+      f->rays.dirs_odom.push_back(R * (r / rn));
+      // Ray change per pixel along the unit gradient (ridge offset model of the triangulation).
+      const float gn = e.grad.norm();
+      const Eigen::Vector3d g =
+          gn > 0.f ? Eigen::Vector3d(e.grad.x() / (gn * cam->fx), e.grad.y() / (gn * cam->fy), 0.0)
+                   : Eigen::Vector3d::Zero();
+      f->rays.ridge_odom.push_back(R * (g / rn));
+    }
+    const size_t ng = std::min(ids.size(), kGatePoints);
+    for (size_t k = 0; k < ng; ++k) {
+      const EdgePoint& e = edges->points[ids[(k * (ids.size() - 1)) / std::max<size_t>(1, ng - 1)]];
+      f->img_px.push_back(e.pos_undist_px);
+      const float gn = e.grad.norm();
+      f->img_tan.push_back(gn > 0.f ? Eigen::Vector2f(-e.grad.y() / gn, e.grad.x() / gn)
+                                    : Eigen::Vector2f(1.f, 0.f));
+    }
+  }
+
+  // Image polylines (ideal px) a chain is compared with; ok=false marks breaks.
+  struct Polyline {
+    std::vector<Eigen::Vector2f> px;
+    std::vector<uint8_t> ok;
+    float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f;
+    void add(const Eigen::Vector2f& q, bool valid) {
+      px.push_back(q);
+      ok.push_back(valid ? 1 : 0);
+      if (!valid) return;
+      xmin = std::min(xmin, q.x());
+      xmax = std::max(xmax, q.x());
+      ymin = std::min(ymin, q.y());
+      ymax = std::max(ymax, q.y());
+    }
+  };
+
+  // Projection of odom points (or directions at infinity if `at_infinity`) into the image.
+  void projectInto(const std::vector<Eigen::Vector3d>& p_odom, bool at_infinity,
+                   Polyline* pl) const {
+    const Eigen::Isometry3d T_cam_odom = in->T_odom_cam.inverse();
+    for (const auto& q : p_odom) {
+      const Eigen::Vector3d pc =
+          at_infinity ? Eigen::Vector3d(T_cam_odom.linear() * q) : T_cam_odom * q;
+      Eigen::Vector2d px;
+      const bool v = pc.z() > (at_infinity ? 1e-3 : 0.2) && cam->project(pc, &px);
+      pl->add(v ? Eigen::Vector2f(px.cast<float>()) : Eigen::Vector2f(0.f, 0.f), v);
+    }
+  }
+
+  // Median image distance (px) of a fragment's points to a set of polylines; +inf if the
+  // directions disagree (< 70 % aligned within assoc_max_angle_deg).
+  double polylineGate(const std::vector<Polyline>& lines, const Fragment& f, double gate_px) const {
+    if (f.img_px.empty() || lines.empty()) return std::numeric_limits<double>::infinity();
+    const float g = static_cast<float>(3.0 * gate_px);
+    std::vector<double> dist;
+    int aligned = 0;
+    const float cmin = static_cast<float>(cosDeg(params.assoc_max_angle_deg));
+    for (size_t k = 0; k < f.img_px.size(); ++k) {
+      const Eigen::Vector2f& q = f.img_px[k];
+      float best = 1e30f;
+      Eigen::Vector2f best_dir(1.f, 0.f);
+      for (const Polyline& pl : lines) {
+        if (q.x() < pl.xmin - g || q.x() > pl.xmax + g || q.y() < pl.ymin - g ||
+            q.y() > pl.ymax + g)
+          continue;
+        for (size_t i = 0; i + 1 < pl.px.size(); ++i) {
+          if (!pl.ok[i] || !pl.ok[i + 1]) continue;
+          const Eigen::Vector2f a = pl.px[i], d = pl.px[i + 1] - pl.px[i];
+          const float l2 = d.squaredNorm();
+          const float u = l2 > 0.f ? std::min(1.f, std::max(0.f, (q - a).dot(d) / l2)) : 0.f;
+          const float dd = (a + u * d - q).squaredNorm();
+          if (dd < best) {
+            best = dd;
+            if (l2 > 0.f) best_dir = d / std::sqrt(l2);
+          }
+        }
+      }
+      dist.push_back(best < 1e29f ? std::sqrt(best) : 1e9);
+      if (best < 1e29f && std::abs(best_dir.dot(f.img_tan[k])) >= cmin) ++aligned;
+    }
+    if (aligned < 0.7 * f.img_px.size()) return std::numeric_limits<double>::infinity();
+    return medianOf(dist);
+  }
+
+  // The track's curve (extended by 1 m at both ends) projected into the current image.
+  void trackPolyline(const Track& t, std::vector<Polyline>* out) const {
+    std::vector<Eigen::Vector3d> pts;
+    const double s0 = t.curve.s_min - 1.0, s1 = t.curve.s_max + 1.0;
+    for (int i = 0; i < kProjSamples; ++i)
+      pts.push_back(t.curve.pointOdom(s0 + (s1 - s0) * i / (kProjSamples - 1)));
+    out->assign(1, Polyline());
+    projectInto(pts, false, &(*out)[0]);
+  }
+
+  double imageGate(const Track& t, const Fragment& f) const {
+    std::vector<Polyline> pl;
+    trackPolyline(t, &pl);
+    return polylineGate(pl, f, params.track_gate_px);
   }
 
   // Background edges across the chain: a wire has what lies around it in the image far
   // behind it; a facade/window/kerb line has its surface's texture at the same depth.
   // Run once per merged wire (its ridge edges share one neighbourhood); the scan skips all
   // candidate chains, the wire's own included.
-  void isolation(Fragment* f) {
+  template <class RhoFn>
+  void isolationScan(const std::vector<int>& ids, RhoFn rho_wire, int* behind, int* same) const {
     const WireParams& p = params;
     const EdgeMap& m = *edges;
     if (m.index.size() != static_cast<size_t>(m.width) * m.height || m.width <= 0) return;
     const int step = std::max<int>(std::max(1, p.isolation_sample_step),
-                                   static_cast<int>(f->pts_point.size() / kMaxIsolationScans));
-    for (size_t k = 0; k < f->pts_point.size(); k += step) {
-      const EdgePoint& e = m.points[f->pts_point[k]];
+                                   static_cast<int>(ids.size() / kMaxIsolationScans));
+    for (size_t k = 0; k < ids.size(); k += step) {
+      const EdgePoint& e = m.points[ids[k]];
       if (!(e.grad_norm > 0.f)) continue;
       const Eigen::Vector2f nrm = e.grad / e.grad_norm;
-      const double rho_w = f->plane.rho(rayOf(e));
+      const double rho_w = rho_wire(e);
+      if (!(rho_w > 0.0)) continue;
       for (int sgn = -1; sgn <= 1; sgn += 2) {
         for (int d = p.isolation_exclude_px + 1; d <= p.isolation_search_px; ++d) {
           const float xf = e.pos_px.x() + sgn * d * nrm.x() + 0.5f;
@@ -292,13 +453,29 @@ struct WireStage::Impl {
           double rho_q, sig_q;
           if (!usableDepth(q, p.neighbour_max_rel_sigma, &rho_q, &sig_q)) continue;
           if (rho_q < (1.0 - p.isolation_behind_ratio) * rho_w)
-            ++f->behind;
+            ++*behind;
           else if (std::abs(rho_q - rho_w) < p.same_surface_ratio * rho_w)
-            ++f->same;
+            ++*same;
           break;  // first informative neighbour on this side
         }
       }
     }
+  }
+  void isolation(Fragment* f) {
+    isolationScan(
+        f->pts_point, [&](const EdgePoint& e) { return f->plane.rho(rayOf(e)); }, &f->behind,
+        &f->same);
+  }
+  // Inverse depth (1/m, optical axis) where the ray of e meets the vertical plane of c.
+  double rhoOnCurve(const WireCurve& c, const EdgePoint& e) const {
+    const Eigen::Vector3d r_cam = rayOf(e);  // z = 1
+    const Eigen::Vector3d r_m = c.R_odom_model.transpose() * (in->T_odom_cam.linear() * r_cam);
+    const Eigen::Vector3d c_m = c.toModel(in->T_odom_cam.translation());
+    const Eigen::Vector2d nrm(-c.dir_xy.y(), c.dir_xy.x());
+    const double den = nrm.dot(r_m.head<2>());
+    if (std::abs(den) < 1e-6) return -1.0;
+    const double z = nrm.dot(c.origin_xy - c_m.head<2>()) / den;  // depth along the optical axis
+    return z > 0.0 ? 1.0 / z : -1.0;
   }
 
   // Normalised distance of curve b's samples to curve a (median; > 1 = outside the gate).
@@ -328,7 +505,7 @@ struct WireStage::Impl {
     return std::abs(a.directionOdom().dot(b.directionOdom()));
   }
 
-  void buildFragments(std::vector<Fragment>* frags) {
+  void buildFragments(std::vector<Fragment>* frags, std::vector<Fragment>* loose) {
     const WireParams& p = params;
     EdgeMap& m = *edges;
     // Group candidate points by chain in one pass (chains are few, points many).
@@ -361,10 +538,15 @@ struct WireStage::Impl {
     }
     stats->candidate_chains = static_cast<int>(chains.size());
     for (Fragment& f : chains) {
-      if (static_cast<int>(f.samples.size()) < p.min_fit_points) continue;
-      if (!build(&f, true)) continue;
-      ++stats->fitted_chains;
-      frags->push_back(std::move(f));
+      if (static_cast<int>(f.samples.size()) >= p.min_fit_points && build(&f, true)) {
+        ++stats->fitted_chains;
+        frags->push_back(std::move(f));
+      } else if (static_cast<int>(f.points.size()) >= p.min_chain_points) {
+        // No usable 3D fit: may still be a known wire, recognised in the image.
+        f.has_depth = false;
+        makeView(&f, f.points);
+        loose->push_back(std::move(f));
+      }
     }
   }
 
@@ -374,8 +556,9 @@ struct WireStage::Impl {
   void mergeFragments(std::vector<Fragment>* frags) {
     const WireParams& p = params;
     std::vector<Fragment>& g = *frags;
-    std::sort(g.begin(), g.end(),
-              [](const Fragment& a, const Fragment& b) { return a.points.size() > b.points.size(); });
+    std::sort(g.begin(), g.end(), [](const Fragment& a, const Fragment& b) {
+      return a.points.size() > b.points.size();
+    });
     const double cmin = cosDeg(p.merge_max_angle_deg);
     bool changed = true;
     while (changed) {
@@ -424,32 +607,115 @@ struct WireStage::Impl {
     for (double& x : w)
       if (x < 0.01 * wmax) x = 0.0;
     WireCurve c;
-    if (fitWireCurve(pts, w, t->R_odom_model, &c, nullptr, nullptr)) t->curve = c;
+    if (fitWireCurve(pts, w, t->R_odom_model, &c, nullptr, nullptr)) t->curve_depth = c;
+  }
+
+  // Multi-view refinement of a track from the rays of its recent views. The per-point depth
+  // estimate is the prior while it is recent; otherwise only a weak pull to the last
+  // solution. An update turning the wire by more than 25 deg is refused (mis-association).
+  void triangulateTrack(Track* t, double stamp) {
+    const WireParams& p = params;
+    while (!t->views.empty() && stamp - t->views.front().stamp > p.ray_window_s)
+      t->views.pop_front();
+    const bool depth_recent = !t->obs.empty() && stamp - t->obs.back().stamp < p.ray_window_s;
+    if (!t->triangulated) t->curve = t->curve_depth;
+    if (!p.triangulate || t->views.size() < 2) {
+      if (depth_recent) t->curve = t->curve_depth;
+      return;
+    }
+    // Parallax grows slowly: re-solve when the camera moved kRetriangulateM since the last
+    // solution (and always while the track is young).
+    const Eigen::Vector3d c_now = in->T_odom_cam.translation();
+    if (t->triangulated && (c_now - t->last_tri_center).norm() < kRetriangulateM) return;
+    if ((t->views.back().center_odom - t->views.front().center_odom).norm() <
+        kTentativeMinBaselineM)
+      return;  // not enough parallax yet: keep the per-point-depth estimate
+    std::vector<const RayBundle*> sel;
+    const size_t n = t->views.size(), m = std::min<size_t>(n, std::max(2, p.ray_views));
+    for (size_t k = 0; k < m; ++k) sel.push_back(&t->views[(k * (n - 1)) / (m - 1)]);
+    const double range = std::max(0.5, t->range_m);
+    const WireCurve& prior = depth_recent ? t->curve_depth : t->curve;
+    const double prior_sd = depth_recent ? p.depth_prior_rel * range + 0.05 : 0.5 * range + 0.5;
+    WireCurve c;
+    double sigma_d = 0.0, chi2 = 0.0;
+    if (!triangulateWireCurve(sel, t->curve, prior, p.ray_angle_sigma_rad, prior_sd, 0.3, &c,
+                              &sigma_d, &chi2))
+      return;
+    // Refuse solutions that are not a plausible wire (mixed-up rays): poor fit, too short,
+    // arched, or turning the wire.
+    if (chi2 > kTentativeMaxChi2 || c.length() < p.min_length_m ||
+        c.z_poly[2] < p.min_sag_curvature || c.z_poly[2] > p.max_sag_curvature)
+      return;
+    if (t->triangulated && directionCos(c, t->curve) < cosDeg(25.0)) return;
+    // With a recent per-point depth estimate the rays must add information (cut its
+    // sigma to 30 %) and may not move the wire beyond 3 prior sigmas; without, a jump beyond
+    // 3 x (sigma + 10 % of the range) from the last solution is a mix-up.
+    const Eigen::Vector3d c_mid = c.pointOdom(0.5 * (c.s_min + c.s_max));
+    if (depth_recent) {
+      if (sigma_d > 0.3 * prior_sd || prior.distance(c_mid, p.merge_max_gap_m) > 3.0 * prior_sd)
+        return;
+    } else if (t->triangulated &&
+               t->curve.distance(c_mid, p.merge_max_gap_m) > 3.0 * (t->sigma_d + 0.1 * range)) {
+      return;
+    }
+    t->curve = c;
+    t->triangulated = true;
+    t->sigma_d = sigma_d;
+    t->last_tri_center = c_now;
+    if (!depth_recent) t->curve_depth = c;
   }
 
   void addObservation(Track* t, const Fragment& f, double stamp) {
-    ObsRecord r;
-    r.stamp = stamp;
-    // Lateral position uncertainty ~ range x relative depth sigma (+ 1 cm floor).
-    const double sl = f.range_m * f.rel_sigma + 0.01;
-    r.weight = 1.0 / (sl * sl);
-    f.curve.sample(kObsSamples, &r.samples);
-    t->obs.push_back(std::move(r));
-    while (static_cast<int>(t->obs.size()) > params.track_max_observations) t->obs.pop_front();
-    refitTrack(t, stamp);
-    t->iso_behind = kIsolationDecay * t->iso_behind + f.behind;
-    t->iso_same = kIsolationDecay * t->iso_same + f.same;
-    t->rel_sigma = f.rel_sigma;
-    t->range_m = f.range_m;
+    if (f.has_depth) {
+      ObsRecord r;
+      r.stamp = stamp;
+      // Lateral position uncertainty ~ range x relative depth sigma (+ 1 cm floor).
+      const double sl = f.range_m * f.rel_sigma + 0.01;
+      r.weight = 1.0 / (sl * sl);
+      f.curve.sample(kObsSamples, &r.samples);
+      t->obs.push_back(std::move(r));
+      while (static_cast<int>(t->obs.size()) > params.track_max_observations) t->obs.pop_front();
+      refitTrack(t, stamp);
+      t->iso_behind = kIsolationDecay * t->iso_behind + f.behind;
+      t->iso_same = kIsolationDecay * t->iso_same + f.same;
+      t->rel_sigma = f.rel_sigma;
+      t->range_m = f.range_m;
+    } else {
+      t->range_m = (t->curve.pointOdom(0.5 * (t->curve.s_min + t->curve.s_max)) -
+                    in->T_odom_cam.translation())
+                       .norm();
+    }
+    if (!f.rays.dirs_odom.empty()) {
+      // Several chains of one wire in one frame (ridge edges) make one view.
+      if (!t->views.empty() && t->views.back().stamp == stamp) {
+        RayBundle& v = t->views.back();
+        v.dirs_odom.insert(v.dirs_odom.end(), f.rays.dirs_odom.begin(), f.rays.dirs_odom.end());
+        v.ridge_odom.insert(v.ridge_odom.end(), f.rays.ridge_odom.begin(), f.rays.ridge_odom.end());
+      } else
+        t->views.push_back(f.rays);
+    }
+    if (!f.has_depth) t->frame_loose.push_back(&f);
     t->last_seen = stamp;
     if (!t->observed_now) t->hits |= 1u;
     t->observed_now = true;
-    t->frame_points.insert(t->frame_points.end(), f.pts_point.begin(), f.pts_point.end());
+    const std::vector<int>& pts = f.has_depth ? f.pts_point : f.points;
+    t->frame_points.insert(t->frame_points.end(), pts.begin(), pts.end());
   }
 
-  void associate(const std::vector<Fragment>& obs, double stamp) {
+  // Depth-independent plausibility of a fragment for a track: the track's range where the
+  // fragment is seen agrees within a factor (per-point depths can be biased by tens of %).
+  bool depthCompatible(const Track& t, const Fragment& f) const {
+    const Eigen::Vector3d c = in->T_odom_cam.translation();
+    const double rt = (t.curve.pointOdom(0.5 * (t.curve.s_min + t.curve.s_max)) - c).norm();
+    const double rf = (f.curve.pointOdom(0.5 * (f.curve.s_min + f.curve.s_max)) - c).norm();
+    return rf < 1.7 * rt && rt < 1.7 * rf;
+  }
+
+  void associate(const std::vector<Fragment>& obs, const std::vector<Fragment>& loose,
+                 double stamp) {
     const WireParams& p = params;
     const double cmin = cosDeg(p.assoc_max_angle_deg);
+    const size_t n_before = tracks.size();
     for (const Fragment& f : obs) {
       int best = -1;
       double best_d = 1.0;
@@ -463,22 +729,271 @@ struct WireStage::Impl {
         }
       }
       if (best < 0) {
+        // Second chance in the image: same place as a known wire's projection.
+        double best_px = p.track_gate_px;
+        for (size_t k = 0; k < n_before; ++k) {
+          if (!depthCompatible(tracks[k], f)) continue;
+          const double g = imageGate(tracks[k], f);
+          if (g <= best_px) {
+            best_px = g;
+            best = static_cast<int>(k);
+          }
+        }
+      }
+      if (best < 0) {
         if (tracks.size() >= kMaxTracks) {
           // Drop the longest-unseen track to make room.
-          auto it = std::min_element(tracks.begin(), tracks.end(), [](const Track& a, const Track& b) {
-            return a.last_seen < b.last_seen;
-          });
+          auto it = std::min_element(
+              tracks.begin(), tracks.end(),
+              [](const Track& a, const Track& b) { return a.last_seen < b.last_seen; });
           tracks.erase(it);
         }
         Track t;
         t.id = next_id++;
         t.R_odom_model = R_odom_model_now;
-        t.curve = f.curve;
+        t.curve = t.curve_depth = f.curve;
+        t.range_m = f.range_m;
         tracks.push_back(std::move(t));
         best = static_cast<int>(tracks.size()) - 1;
       }
       addObservation(&tracks[best], f, stamp);
     }
+    // Chains without a depth fit continue existing tracks; the rest may start tentatives.
+    std::vector<std::vector<Polyline>> proj(tracks.size());
+    for (size_t k = 0; k < tracks.size(); ++k) trackPolyline(tracks[k], &proj[k]);
+    loose_used.assign(loose.size(), 0);
+    for (size_t i = 0; i < loose.size(); ++i) {
+      int best = -1;
+      double best_px = p.track_gate_px;
+      for (size_t k = 0; k < tracks.size(); ++k) {
+        const double g = polylineGate(proj[k], loose[i], p.track_gate_px);
+        if (g <= best_px) {
+          best_px = g;
+          best = static_cast<int>(k);
+        }
+      }
+      if (best >= 0) {
+        addObservation(&tracks[best], loose[i], stamp);
+        loose_used[i] = 1;
+        ++stats->image_associations;
+      }
+    }
+    for (Track& t : tracks) {
+      if (!t.observed_now) continue;
+      triangulateTrack(&t, stamp);
+      if (!t.triangulated) continue;
+      for (const Fragment* f : t.frame_loose) {
+        int behind = 0, same = 0;
+        const WireCurve& c = t.curve;
+        isolationScan(
+            f->points, [&](const EdgePoint& e) { return rhoOnCurve(c, e); }, &behind, &same);
+        t.iso_behind = kIsolationDecay * t.iso_behind + behind;
+        t.iso_same = kIsolationDecay * t.iso_same + same;
+      }
+    }
+  }
+
+  // --- Tentative wires: candidate chains followed in the image without any depth, until
+  // their rays from several views triangulate (parallax) into a hanging wire.
+  static bool startsTentative(const Fragment& f) {
+    if (f.img_px.size() < 2) return false;
+    const Eigen::Vector2f d = f.img_px.back() - f.img_px.front();
+    // Long enough, and near-horizontal: a wire crossing the path ahead at head or torso
+    // height is (its vanishing point lies on the horizon far to the side).
+    return d.norm() >= kTentativeMinLengthPx &&
+           std::abs(d.y()) <= kTentativeMaxSlope * std::abs(d.x());
+  }
+
+  void associateTentatives(const std::vector<Fragment>& loose, double stamp) {
+    const WireParams& p = params;
+    std::vector<std::vector<Polyline>> pred(tentatives.size());
+    for (size_t k = 0; k < tentatives.size(); ++k) {
+      for (const auto& dirs : tentatives[k].last_dirs) {
+        pred[k].emplace_back();
+        projectInto(dirs, true, &pred[k].back());  // rotation-compensated; parallax is small
+      }
+      tentatives[k].frame_chains.clear();
+    }
+    // Tentatives started in this frame take part too (their prediction is the starting
+    // chain itself): the two edges of one ridge must start one tentative, not two, or its
+    // views would alternate between the edges (a 1-3 px bias that swamps the parallax).
+    for (size_t i = 0; i < loose.size(); ++i) {
+      if (loose_used[i]) continue;
+      int best = -1;
+      double best_px = 1e30;
+      for (size_t k = 0; k < tentatives.size(); ++k) {
+        const double gate =
+            p.track_gate_px + kTentativeGateGrowthPxps * (stamp - tentatives[k].last_stamp);
+        const double g = polylineGate(pred[k], loose[i], gate);
+        if (g <= std::min(best_px, gate)) {
+          best_px = g;
+          best = static_cast<int>(k);
+        }
+      }
+      if (best < 0 && startsTentative(loose[i]) && tentatives.size() < kMaxTentatives) {
+        Tentative t;
+        t.first_stamp = t.last_stamp = stamp;
+        tentatives.push_back(std::move(t));
+        pred.emplace_back(1);
+        projectInto(loose[i].rays.dirs_odom, true, &pred.back()[0]);
+        best = static_cast<int>(tentatives.size()) - 1;
+      }
+      if (best >= 0) tentatives[best].frame_chains.push_back(&loose[i]);
+    }
+    for (Tentative& t : tentatives) {
+      t.hits <<= 1;
+      if (t.frame_chains.empty()) continue;
+      RayBundle v;
+      v.stamp = stamp;
+      v.center_odom = in->T_odom_cam.translation();
+      t.last_dirs.clear();
+      for (const Fragment* f : t.frame_chains) {
+        v.dirs_odom.insert(v.dirs_odom.end(), f->rays.dirs_odom.begin(), f->rays.dirs_odom.end());
+        v.ridge_odom.insert(v.ridge_odom.end(), f->rays.ridge_odom.begin(),
+                            f->rays.ridge_odom.end());
+        t.last_dirs.push_back(f->rays.dirs_odom);
+      }
+      t.views.push_back(std::move(v));
+      while (!t.views.empty() && stamp - t.views.front().stamp > p.ray_window_s)
+        t.views.pop_front();
+      t.last_stamp = stamp;
+      t.hits |= 1u;
+    }
+  }
+
+  // Tries to triangulate tentatives with enough views and baseline; a success becomes a
+  // track (or joins the track of the same wire).
+  void promoteTentatives(double stamp) {
+    const WireParams& p = params;
+    if (!p.triangulate) return;
+    int attempts = 0;
+    for (size_t k = 0; k < tentatives.size() && attempts < kMaxAttemptsPerFrame;) {
+      Tentative& t = tentatives[k];
+      const bool ready = !t.frame_chains.empty() && t.views.size() >= kTentativeMinViews &&
+                         stamp >= t.next_attempt &&
+                         (t.views.back().center_odom - t.views.front().center_odom).norm() >=
+                             kTentativeMinBaselineM;
+      if (!ready) {
+        ++k;
+        continue;
+      }
+      ++attempts;
+      WireCurve c;
+      if (!triangulateTentative(t, &c)) {
+        t.next_attempt = stamp + kTentativeRetryS;
+        ++k;
+        continue;
+      }
+      // The same wire may already be tracked (from per-point depths, possibly biased): join
+      // it if the curves agree in 3D or the track projects onto the tentative's chains.
+      int same = -1;
+      for (size_t j = 0; j < tracks.size() && same < 0; ++j) {
+        if (directionCos(tracks[j].curve, c) < cosDeg(p.assoc_max_angle_deg)) continue;
+        if (gateDistance(tracks[j].curve, c, p.assoc_dist_abs_m, p.assoc_dist_rel,
+                         p.merge_max_gap_m) <= 1.0) {
+          same = static_cast<int>(j);
+          break;
+        }
+        for (const Fragment* f : t.frame_chains)
+          if (imageGate(tracks[j], *f) <= p.track_gate_px) same = static_cast<int>(j);
+      }
+      Track* tr;
+      if (same >= 0) {
+        tr = &tracks[same];
+        if (tr->observed_now) {  // already updated this frame: nothing to add
+          tentatives.erase(tentatives.begin() + k);
+          continue;
+        }
+      } else {
+        if (tracks.size() >= kMaxTracks) {
+          auto it = std::min_element(
+              tracks.begin(), tracks.end(),
+              [](const Track& a, const Track& b) { return a.last_seen < b.last_seen; });
+          tracks.erase(it);
+        }
+        tracks.emplace_back();
+        tr = &tracks.back();
+        tr->id = next_id++;
+        tr->R_odom_model = c.R_odom_model;
+        tr->curve = tr->curve_depth = c;
+        tr->triangulated = true;
+        tr->views = t.views;
+        tr->hits = t.hits;
+        tr->range_m =
+            (c.pointOdom(0.5 * (c.s_min + c.s_max)) - in->T_odom_cam.translation()).norm();
+        ++stats->promoted;
+      }
+      tr->last_seen = stamp;
+      tr->observed_now = true;
+      tr->hits |= 1u;
+      for (const Fragment* f : t.frame_chains) {
+        tr->frame_points.insert(tr->frame_points.end(), f->points.begin(), f->points.end());
+        int behind = 0, same_n = 0;
+        const WireCurve& cc = tr->curve;
+        isolationScan(
+            f->points, [&](const EdgePoint& e) { return rhoOnCurve(cc, e); }, &behind, &same_n);
+        tr->iso_behind = kIsolationDecay * tr->iso_behind + behind;
+        tr->iso_same = kIsolationDecay * tr->iso_same + same_n;
+      }
+      tentatives.erase(tentatives.begin() + k);
+    }
+    // Forget tentatives not seen for a while or that never triangulate.
+    tentatives.erase(std::remove_if(tentatives.begin(), tentatives.end(),
+                                    [&](const Tentative& t) {
+                                      return stamp - t.last_stamp > kTentativeTimeoutS ||
+                                             stamp - t.first_stamp > kTentativeMaxAgeS;
+                                    }),
+                     tentatives.end());
+    stats->tentatives = static_cast<int>(tentatives.size());
+  }
+
+  // Multi-start triangulation of a tentative from its views; shape tests as for fragments.
+  bool triangulateTentative(const Tentative& t, WireCurve* out) {
+    const WireParams& p = params;
+    std::vector<const RayBundle*> sel;
+    const size_t n = t.views.size(), m = std::min<size_t>(n, std::max(2, p.ray_views));
+    for (size_t k = 0; k < m; ++k) sel.push_back(&t.views[(k * (n - 1)) / (m - 1)]);
+    const RayBundle& last = t.views.back();
+    double best_chi2 = 1e300;
+    WireCurve best;
+    double best_sd = 0.0;
+    for (double r0 : {3.0, 8.0}) {
+      std::vector<Eigen::Vector3d> pts;
+      for (const auto& d : last.dirs_odom) pts.push_back(last.center_odom + r0 * d);
+      std::vector<double> w(pts.size(), 1.0);
+      WireCurve init;
+      if (!fitWireCurve(pts, w, R_odom_model_now, &init, nullptr, nullptr)) continue;
+      WireCurve c;
+      double sd = 0.0, chi2 = 0.0;
+      if (!triangulateWireCurve(sel, init, init, p.ray_angle_sigma_rad, 100.0, 3.0, &c, &sd, &chi2))
+        continue;
+      if (chi2 < best_chi2) {
+        best_chi2 = chi2;
+        best = c;
+        best_sd = sd;
+      }
+    }
+    if (best_chi2 > kTentativeMaxChi2) return false;
+    const Eigen::Vector3d cam_c = in->T_odom_cam.translation();
+    const double range = (best.pointOdom(0.5 * (best.s_min + best.s_max)) - cam_c).norm();
+    if (range < p.min_depth_m || range > p.max_depth_m) return false;
+    if (best_sd > kTentativeMaxSigmaRel * range + 0.05) return false;  // depth not yet observable
+    if (best.length() < p.min_length_m || best.z_poly[2] < p.min_sag_curvature ||
+        best.z_poly[2] > p.max_sag_curvature)
+      return false;
+    const double mid = 0.5 * (best.s_min + best.s_max);
+    if (std::abs(best.z_poly[1] + 2.0 * best.z_poly[2] * mid) >
+        std::tan(p.max_slope_deg * M_PI / 180.0))
+      return false;
+    if (in->gravity_known && in->metric_scale) {
+      double max_h = -1e300;
+      for (int i = 0; i <= 10; ++i)
+        max_h =
+            std::max(max_h, best.pointOdom(best.s_min + best.length() * i / 10.0).z() - ground_z);
+      if (max_h < p.min_height_above_ground_m) return false;
+    }
+    *out = best;
+    return true;
   }
 
   double visibleFraction(const Track& t) const {
@@ -498,7 +1013,8 @@ struct WireStage::Impl {
   void lifecycle(double stamp) {
     const WireParams& p = params;
     for (Track& t : tracks) {
-      if (!t.observed_now && visibleFraction(t) < p.min_visible_fraction) t.last_out_of_view = stamp;
+      if (!t.observed_now && visibleFraction(t) < p.min_visible_fraction)
+        t.last_out_of_view = stamp;
       if (t.recentHits(p.confirm_window) >= p.confirm_hits) t.confirmed_once = true;
       t.confirmed = t.confirmed_once && t.isolationScore() >= p.min_isolation_score;
     }
@@ -506,8 +1022,9 @@ struct WireStage::Impl {
                                 [&](const Track& t) {
                                   const double unseen_in_view =
                                       stamp - std::max(t.last_seen, t.last_out_of_view);
-                                  const double timeout = t.confirmed_once ? p.confirmed_track_timeout_s
-                                                                          : p.track_timeout_s;
+                                  const double timeout = t.confirmed_once
+                                                             ? p.confirmed_track_timeout_s
+                                                             : p.track_timeout_s;
                                   return unseen_in_view > timeout ||
                                          stamp - t.last_seen > p.out_of_view_timeout_s;
                                 }),
@@ -572,15 +1089,17 @@ struct WireStage::Impl {
       WireTrack3D w;
       w.id = t.id;
       t.curve.sample(kOutputSamples, &w.points_odom);
-      w.height_m = can_alert ? static_cast<float>(t.geo.hazard ? t.geo.height_m : t.geo.min_height_m)
-                             : std::numeric_limits<float>::quiet_NaN();
+      w.height_m = can_alert
+                       ? static_cast<float>(t.geo.hazard ? t.geo.height_m : t.geo.min_height_m)
+                       : std::numeric_limits<float>::quiet_NaN();
       w.hazard = t.geo.hazard;
       w.level = t.geo.hazard ? t.geo.level : 0;
       w.confidence = static_cast<float>(conf);
       out->wires.push_back(std::move(w));
     }
-    std::sort(out->alerts.begin(), out->alerts.end(),
-              [](const WireAlertInfo& a, const WireAlertInfo& b) { return a.distance_m < b.distance_m; });
+    std::sort(
+        out->alerts.begin(), out->alerts.end(),
+        [](const WireAlertInfo& a, const WireAlertInfo& b) { return a.distance_m < b.distance_m; });
   }
 };
 
@@ -618,7 +1137,8 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
     m.R_odom_model_now.setIdentity();
   } else {
     // No gravity yet: the camera's up stands in for it (shape model only, no heights).
-    m.R_odom_model_now = modelFrameFromUp(R_odom_cam * -Eigen::Vector3d::UnitY(), R_odom_cam.col(2));
+    m.R_odom_model_now =
+        modelFrameFromUp(R_odom_cam * -Eigen::Vector3d::UnitY(), R_odom_cam.col(2));
   }
   m.up_cam = R_odom_cam.transpose() * m.R_odom_model_now.col(2);
   m.ground_z = std::isfinite(in.ground_z_m) ? in.ground_z_m
@@ -628,13 +1148,18 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
     t.hits <<= 1;
     t.observed_now = false;
     t.frame_points.clear();
+    t.frame_loose.clear();
   }
-  std::vector<Fragment> frags;
-  m.buildFragments(&frags);
+  std::vector<Fragment> frags, loose;
+  m.buildFragments(&frags, &loose);
   m.mergeFragments(&frags);
   for (Fragment& f : frags) m.isolation(&f);
   out->stats.observations = static_cast<int>(frags.size());
-  m.associate(frags, in.stamp_s);
+  m.associate(frags, loose, in.stamp_s);
+  out->stats.loose_chains = static_cast<int>(loose.size());
+  out->stats.loose_chains = static_cast<int>(loose.size());
+  m.associateTentatives(loose, in.stamp_s);
+  m.promoteTentatives(in.stamp_s);
   m.lifecycle(in.stamp_s);
   m.hazards(in.stamp_s, out);
   m.last_stamp = in.stamp_s;

@@ -263,8 +263,12 @@ TEST(AlertStateMachine, PersistenceHoldAndPassing) {
   EXPECT_FALSE(on);
   // Not confirmed or too little confidence: never starts.
   AlertStateMachine b;
-  for (int i = 0; i < 10; ++i) { EXPECT_FALSE(b.update(t += dt, false, true, haz, 0.9, p)); }
-  for (int i = 0; i < 10; ++i) { EXPECT_FALSE(b.update(t += dt, true, true, haz, 0.05, p)); }
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_FALSE(b.update(t += dt, false, true, haz, 0.9, p));
+  }
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_FALSE(b.update(t += dt, true, true, haz, 0.05, p));
+  }
   // Interleaved evidence 1 0 1 0 1: 3 of the last 5 -> starts.
   AlertStateMachine c;
   bool seq[] = {true, false, true, false, true};
@@ -274,6 +278,140 @@ TEST(AlertStateMachine, PersistenceHoldAndPassing) {
   // Passing the wire ends it at once.
   EXPECT_FALSE(c.update(t += dt, true, false, passed, 0.9, p));
   EXPECT_FALSE(c.active());
+}
+
+}  // namespace
+}  // namespace twv
+
+namespace twv {
+namespace {
+
+// Rays from camera centres walking toward a catenary (forward motion + 2 cm bob).
+std::vector<RayBundle> raysOf(const std::vector<Eigen::Vector3d>& wire, double x0, double x1,
+                              int views, bool gait = true) {
+  std::vector<RayBundle> out;
+  for (int k = 0; k < views; ++k) {
+    RayBundle v;
+    v.stamp = k / 30.0;
+    const double x = x0 + (x1 - x0) * k / (views - 1);
+    const double g = gait ? 1.0 : 0.0;
+    v.center_odom =
+        Eigen::Vector3d(x, g * 0.05 * std::sin(0.7 * k), 1.3 + g * 0.02 * std::sin(1.3 * k));
+    for (size_t i = 0; i < wire.size(); i += 4)
+      v.dirs_odom.push_back((wire[i] - v.center_odom).normalized());
+    out.push_back(v);
+  }
+  return out;
+}
+
+TEST(Triangulation, RecoversWireFromRaysOnly) {
+  const auto wire = catenary({6.0, -3.0, 2.0}, {6.5, 3.0, 2.1}, 0.2, 121);
+  const std::vector<RayBundle> views = raysOf(wire, 0.0, 1.0, 10);
+  std::vector<const RayBundle*> sel;
+  for (const auto& v : views) sel.push_back(&v);
+  // Start far off: rays of the last view placed at 3 m (the wire is ~5.2 m away).
+  std::vector<Eigen::Vector3d> guess;
+  for (const auto& d : views.back().dirs_odom) guess.push_back(views.back().center_odom + 3.0 * d);
+  std::vector<double> w(guess.size(), 1.0);
+  WireCurve init;
+  ASSERT_TRUE(fitWireCurve(guess, w, Eigen::Matrix3d::Identity(), &init, nullptr, nullptr));
+  WireCurve c;
+  double sd = 0.0, chi2 = 0.0;
+  ASSERT_TRUE(triangulateWireCurve(sel, init, init, 0.003, 100.0, 3.0, &c, &sd, &chi2));
+  double max_err = 0.0;
+  std::vector<Eigen::Vector3d> samples;
+  c.sample(20, &samples);
+  for (const auto& q : samples) {
+    double best = 1e9;
+    for (const auto& g : wire) best = std::min(best, (q - g).norm());
+    max_err = std::max(max_err, best);
+  }
+  EXPECT_LT(max_err, 0.03);  // noise-free rays: cm-level
+  EXPECT_LT(chi2, 1.0);
+  EXPECT_LT(sd, 0.2);  // < 4 % of the range after 1 m of walking
+  EXPECT_GT(c.length(), 5.0);
+}
+
+TEST(Triangulation, NeedsParallax) {
+  const auto wire = catenary({6.0, -3.0, 2.0}, {6.0, 3.0, 2.0}, 0.2, 121);
+  const std::vector<RayBundle> still = raysOf(wire, 0.0, 0.001, 5, false);  // standing still
+  std::vector<const RayBundle*> sel;
+  for (const auto& v : still) sel.push_back(&v);
+  WireCurve init;
+  std::vector<Eigen::Vector3d> guess;
+  for (const auto& d : still.back().dirs_odom) guess.push_back(still.back().center_odom + 3.0 * d);
+  std::vector<double> w(guess.size(), 1.0);
+  ASSERT_TRUE(fitWireCurve(guess, w, Eigen::Matrix3d::Identity(), &init, nullptr, nullptr));
+  WireCurve c;
+  double sd, chi2;
+  EXPECT_FALSE(triangulateWireCurve(sel, init, init, 0.003, 100.0, 3.0, &c, &sd, &chi2));
+}
+
+}  // namespace
+}  // namespace twv
+
+namespace twv {
+namespace {
+
+// Views of a thin dark wire as an edge detector sees it: two edges kappa px either side of
+// the ridge's centre line, gradients pointing outward; which edges a view holds changes
+// from frame to frame (both, upper only, lower only).
+std::vector<RayBundle> ridgeViews(const std::vector<Eigen::Vector3d>& wire, double kappa_px,
+                                  bool with_ridge_model) {
+  const CameraModel cam = testing_scene::testCamera();
+  std::vector<RayBundle> out;
+  for (int k = 0; k < 24; ++k) {
+    const double x = 1.0 * k / 23.0;  // 1 m of walking
+    const Eigen::Isometry3d T = cameraPose({x, 0.0, 1.3 + 0.02 * std::sin(1.3 * k)}, 0.0, 0.08);
+    const Eigen::Isometry3d Tinv = T.inverse();
+    RayBundle v;
+    v.stamp = k / 30.0;
+    v.center_odom = T.translation();
+    for (size_t i = 0; i + 1 < wire.size(); i += 3) {
+      Eigen::Vector2d a, b;
+      if (!cam.project(Tinv * wire[i], &a) || !cam.project(Tinv * wire[i + 1], &b)) continue;
+      if (a.x() < 0 || a.x() >= cam.width || a.y() < 0 || a.y() >= cam.height) continue;
+      const Eigen::Vector2d t = (b - a).normalized();
+      const Eigen::Vector2d nrm(-t.y(), t.x());
+      for (int side = -1; side <= 1; side += 2) {
+        if (k % 3 == 1 && side > 0) continue;
+        if (k % 3 == 2 && side < 0) continue;
+        const Eigen::Vector2d q = a + side * kappa_px * nrm;
+        const Eigen::Vector2d g = side * nrm;  // outward
+        const Eigen::Vector3d r(cam.pixelToNormalized(q).x(), cam.pixelToNormalized(q).y(), 1.0);
+        v.dirs_odom.push_back(T.linear() * r.normalized());
+        if (with_ridge_model)
+          v.ridge_odom.push_back(T.linear() * Eigen::Vector3d(g.x() / cam.fx, g.y() / cam.fy, 0.0) /
+                                 r.norm());
+      }
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+double planeOffsetError(const std::vector<RayBundle>& views, double x_true) {
+  std::vector<const RayBundle*> sel;
+  for (size_t k = 0; k < views.size(); k += 2) sel.push_back(&views[k]);
+  std::vector<Eigen::Vector3d> guess;
+  for (const auto& d : views.back().dirs_odom) guess.push_back(views.back().center_odom + 4.0 * d);
+  std::vector<double> w(guess.size(), 1.0);
+  WireCurve init, c;
+  EXPECT_TRUE(fitWireCurve(guess, w, Eigen::Matrix3d::Identity(), &init, nullptr, nullptr));
+  double sd = 0.0, chi2 = 0.0;
+  if (!triangulateWireCurve(sel, init, init, 0.003, 100.0, 3.0, &c, &sd, &chi2)) return 1e9;
+  return std::abs(c.pointOdom(0.5 * (c.s_min + c.s_max)).x() - x_true);
+}
+
+TEST(Triangulation, RidgeEdgesSwitchingBetweenViewsDoNotBiasTheDepth) {
+  const auto wire = catenary({6.0, -4.0, 2.0}, {6.0, 4.0, 2.0}, 0.2, 161);
+  // With the ridge model: within 10 cm at 6 m although no two consecutive views hold the
+  // same edges (2 px half width, i.e. a 4 px thick ridge image).
+  const double err = planeOffsetError(ridgeViews(wire, 2.0, true), 6.0);
+  EXPECT_LT(err, 0.1);
+  // The same rays without it: the switch reads as parallax (documents why the model exists).
+  const double err_plain = planeOffsetError(ridgeViews(wire, 2.0, false), 6.0);
+  EXPECT_GT(err_plain, 2.0 * err);
 }
 
 }  // namespace

@@ -71,8 +71,8 @@ struct Scene {
     objects.push_back({std::move(pts), candidate, ridge});
   }
   // Random short horizontal/vertical strokes on a rectangle spanned by u, v from origin.
-  void addTexture(const Eigen::Vector3d& origin, const Eigen::Vector3d& u,
-                  const Eigen::Vector3d& v, int count, double stroke_m, uint32_t seed) {
+  void addTexture(const Eigen::Vector3d& origin, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                  int count, double stroke_m, uint32_t seed) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> U(0.0, 1.0);
     for (int i = 0; i < count; ++i) {
@@ -84,19 +84,20 @@ struct Scene {
 };
 
 struct RenderOptions {
-  double rel_noise = 0.05;       // relative inverse-depth noise per point
-  double rel_sigma = 0.08;       // reported sigma / rho
-  double chain_bias = 0.03;      // relative inverse-depth bias common to a chain (per frame)
-  double outlier_rate = 0.03;    // fraction of points with a wrong depth
+  double rel_noise = 0.05;     // relative inverse-depth noise per point
+  double rel_sigma = 0.08;     // reported sigma / rho
+  double chain_bias = 0.03;    // relative inverse-depth bias common to a chain (per frame)
+  double outlier_rate = 0.03;  // fraction of points with a wrong depth
   int matches = 8;
   double ridge_half_width_px = 1.5;
-  double bg_rel_sigma = 0.1;     // reported sigma / rho of non-candidate edges
+  double bg_rel_sigma = 0.1;  // reported sigma / rho of non-candidate edges
 };
 
 // Projects the scene into `map` (ideal pinhole: pos_px = pos_undist_px). Candidate objects
 // are drawn last so they occlude the texture behind them in the index.
-inline void renderScene(const Scene& scene, const CameraModel& cam, const Eigen::Isometry3d& T_odom_cam,
-                        uint32_t seed, const RenderOptions& opt, EdgeMap* map,
+inline void renderScene(const Scene& scene, const CameraModel& cam,
+                        const Eigen::Isometry3d& T_odom_cam, uint32_t seed,
+                        const RenderOptions& opt, EdgeMap* map,
                         std::vector<int>* chain_object = nullptr) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
@@ -122,7 +123,8 @@ inline void renderScene(const Scene& scene, const CameraModel& cam, const Eigen:
     const double rs = candidate ? opt.rel_sigma : opt.bg_rel_sigma;
     for (size_t i = 0; i < px.size(); ++i) {
       const Eigen::Vector2d q = px[i] + offset * nrm[i];
-      const int xi = static_cast<int>(std::lround(q.x())), yi = static_cast<int>(std::lround(q.y()));
+      const int xi = static_cast<int>(std::lround(q.x())),
+                yi = static_cast<int>(std::lround(q.y()));
       if (xi < 0 || yi < 0 || xi >= cam.width || yi >= cam.height) continue;
       EdgePoint e;
       e.pos_px = q.cast<float>();
@@ -183,8 +185,8 @@ inline void renderScene(const Scene& scene, const CameraModel& cam, const Eigen:
         const Eigen::Vector3d a = T_cam_odom * obj.pts[k], b = T_cam_odom * obj.pts[k + 1];
         Eigen::Vector2d pa, pb;
         const bool va = cam.project(a, &pa) && a.z() > 0.3, vb = cam.project(b, &pb) && b.z() > 0.3;
-        const int steps = va && vb ? std::max(1, static_cast<int>(std::ceil((pb - pa).norm() * 2)))
-                                   : 200;
+        const int steps =
+            va && vb ? std::max(1, static_cast<int>(std::ceil((pb - pa).norm() * 2))) : 200;
         for (int s = 0; s < steps; ++s) {
           const Eigen::Vector3d p = a + (b - a) * (static_cast<double>(s) / steps);
           Eigen::Vector2d q;

@@ -1,12 +1,13 @@
 // The wire stage end to end on constructed walks: 3D scenes projected into edge maps with
 // noisy inverse depth (wire_scene.h), a camera walking at 1.4 m/s, 30 Hz.
+#include "thin_wire_vo/core/wires/wire_stage.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <functional>
 #include <set>
 
-#include "thin_wire_vo/core/wires/wire_stage.h"
 #include "wire_scene.h"
 
 namespace twv {
@@ -18,8 +19,8 @@ using testing_scene::Scene;
 using testing_scene::segment;
 
 constexpr double kDt = 1.0 / 30.0;
-constexpr double kSpeed = 1.4;    // m/s along +x
-constexpr double kCamZ = 1.3;     // m, camera height (ground at z = 0)
+constexpr double kSpeed = 1.4;  // m/s along +x
+constexpr double kCamZ = 1.3;   // m, camera height (ground at z = 0)
 
 // Distance of p to a densely sampled polyline.
 double distToPolyline(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& line) {
@@ -112,7 +113,7 @@ TEST(WireStage, OnlyTheCatenaryBecomesAWireNotTheFacadeLineOrTheKerb) {
     addBackground(&s, false);
     wires->insert(static_cast<int>(s.objects.size()));
     s.add(wire, true, true);
-    s.add(segment({9, -4, 1.7}, {9, 4, 1.7}), true, true);      // facade line
+    s.add(segment({9, -4, 1.7}, {9, 4, 1.7}), true, true);        // facade line
     s.add(segment({4.5, -4, 0.12}, {4.5, 4, 0.12}), true, true);  // kerb across the path
     return s;
   };
@@ -125,7 +126,14 @@ TEST(WireStage, OnlyTheCatenaryBecomesAWireNotTheFacadeLineOrTheKerb) {
     EXPECT_LE(f.out.wires.size(), 1u) << "frame " << k;
     for (const WireTrack3D& w : f.out.wires) {
       wire_ids.insert(w.id);
-      for (const auto& q : w.points_odom) { EXPECT_LT(distToPolyline(q, wire), 0.25) << "frame " << k; }
+      // Where it crosses the path (what the alert is about) within 15 cm (3 % of the range:
+      // the rendered depths carry a 3 % bias per chain and frame); out at the ends of the 8 m
+      // span, where the early triangulation still turns the wire a few degrees, within 40 cm.
+      for (const auto& q : w.points_odom) {
+        EXPECT_LT(distToPolyline(q, wire), 0.4) << "frame " << k;
+      }
+      EXPECT_LT(distToPolyline(Eigen::Vector3d(5.0, 0.0, 1.8), w.points_odom), 0.15)
+          << "frame " << k;
       EXPECT_NEAR(w.height_m, 1.8, 0.1);
     }
     for (const WireAlertInfo& a : f.out.alerts) {
@@ -164,9 +172,12 @@ TEST(WireStage, MergesFragmentsOfOneWire) {
     // Three pieces (occlusion / low contrast gaps of 0.3 m), each a two-edge ridge.
     std::vector<Eigen::Vector3d> a, b, c;
     for (const auto& q : wire) {
-      if (q.y() < -1.5) a.push_back(q);
-      else if (q.y() > -1.2 && q.y() < 0.8) b.push_back(q);
-      else if (q.y() > 1.1) c.push_back(q);
+      if (q.y() < -1.5)
+        a.push_back(q);
+      else if (q.y() > -1.2 && q.y() < 0.8)
+        b.push_back(q);
+      else if (q.y() > 1.1)
+        c.push_back(q);
     }
     for (auto* piece : {&a, &b, &c}) {
       wires->insert(static_cast<int>(s.objects.size()));
@@ -215,7 +226,9 @@ TEST(WireStage, TrackIdSurvivesMissedFramesAndSway) {
     for (const auto& a : f.out.alerts) ids.insert(a.id);
     if (first_alert < 0 && !f.out.alerts.empty()) first_alert = static_cast<int>(k);
     // Once on, the alert does not drop: neither on the sway nor on the 4 missed frames.
-    if (first_alert >= 0) { EXPECT_EQ(f.out.alerts.size(), 1u) << "frame " << k; }
+    if (first_alert >= 0) {
+      EXPECT_EQ(f.out.alerts.size(), 1u) << "frame " << k;
+    }
   }
   EXPECT_EQ(ids.size(), 1u);
   EXPECT_GE(first_alert, 2);
@@ -239,7 +252,9 @@ TEST(WireStage, AlertStartsAfterEvidenceHoldsThroughDropoutAndEndsAfterPassing) 
   for (int k = 0; k < frames; ++k) {
     const Frame& f = log[k];
     const double d_true = 3.0 - f.x_cam;
-    if (k < 2) { EXPECT_TRUE(f.out.alerts.empty()) << "needs consistent evidence, frame " << k; }
+    if (k < 2) {
+      EXPECT_TRUE(f.out.alerts.empty()) << "needs consistent evidence, frame " << k;
+    }
     if (k >= 4 && d_true > 0.15) {
       // On from the 5th frame up to contact, including the dropout at 15 and the last
       // ~0.7 s when the wire is above the field of view (tracked in odom).
@@ -247,7 +262,9 @@ TEST(WireStage, AlertStartsAfterEvidenceHoldsThroughDropoutAndEndsAfterPassing) 
       EXPECT_NEAR(f.out.alerts[0].distance_m, d_true, 0.1 * d_true + 0.05) << "frame " << k;
       seen_active = true;
     }
-    if (d_true < -0.2) { EXPECT_TRUE(f.out.alerts.empty()) << "behind the user, frame " << k; }
+    if (d_true < -0.2) {
+      EXPECT_TRUE(f.out.alerts.empty()) << "behind the user, frame " << k;
+    }
   }
   EXPECT_TRUE(seen_active);
 }
@@ -311,7 +328,9 @@ TEST(WireStage, NoGravityOrNoScaleMeansNoAlertsButTracks) {
   for (const Frame& f : log) {
     EXPECT_TRUE(f.out.alerts.empty());
     tracked += f.out.stats.tracks > 0 ? 1 : 0;
-    for (const auto& w : f.out.wires) { EXPECT_TRUE(std::isnan(w.height_m)); }
+    for (const auto& w : f.out.wires) {
+      EXPECT_TRUE(std::isnan(w.height_m));
+    }
   }
   EXPECT_GE(tracked, 18);
   EXPECT_GT(log.back().out.wires.size(), 0u);
@@ -320,7 +339,9 @@ TEST(WireStage, NoGravityOrNoScaleMeansNoAlertsButTracks) {
   WalkOptions no_scale;
   no_scale.metric = false;
   log = walk(20, scene_at, no_scale);
-  for (const Frame& f : log) { EXPECT_TRUE(f.out.alerts.empty()); }
+  for (const Frame& f : log) {
+    EXPECT_TRUE(f.out.alerts.empty());
+  }
   EXPECT_GT(log.back().out.stats.tracks, 0);
 }
 
@@ -416,6 +437,85 @@ TEST(WireStage, StampGoingBackwardsStartsFreshTracks) {
   EXPECT_TRUE(out.wires.empty());  // a new, not yet confirmed track
   EXPECT_EQ(out.stats.tracks, 1);
 }
+
+}  // namespace
+}  // namespace twv
+
+namespace twv {
+namespace {
+
+// What the real mapping gives on a thin wire: inverse depths with huge sigma and a strong
+// bias toward far. The stage must find the wire from parallax alone (tentative chains ->
+// multi-view triangulation) and still report the right distance. With `switching`, the edge
+// detector holds only one of the ridge's two edges in two frames out of three (alternately),
+// as it does on a 1-2 px wire.
+void runWireWithoutUsableDepth(bool switching) {
+  const auto wire = headWire(6.0);
+  const CameraModel cam = testing_scene::testCamera();
+  WireStage stage;
+  EdgeMap map;
+  std::vector<int> chain_object;
+  int first_confirmed = -1, first_alert = -1, checked = 0;
+  for (int k = 0; k < 60; ++k) {
+    Scene s;
+    addBackground(&s);
+    const int wire_obj = static_cast<int>(s.objects.size());
+    s.add(wire, true, true);
+    const double x = kSpeed * kDt * k;
+    const Eigen::Isometry3d T =
+        cameraPose({x, 0.0, kCamZ + 0.02 * std::sin(2 * M_PI * 2.0 * kDt * k)}, 0.0, 0.08);
+    testing_scene::renderScene(s, cam, T, 500 + k, testing_scene::RenderOptions(), &map,
+                               &chain_object);
+    int wire_chain = 0;
+    for (size_t c = 0; c < map.chains.size(); ++c) {
+      if (chain_object[c] != wire_obj) continue;
+      // Ridge chains come in pairs (-offset edge, +offset edge).
+      const bool drop = switching && k % 3 != 0 && (wire_chain % 2) == (k % 3 == 1 ? 0 : 1);
+      ++wire_chain;
+      for (int i = map.chains[c].first; i < map.chains[c].first + map.chains[c].num_points; ++i) {
+        EdgePoint& e = map.points[i];
+        e.inv_depth *= 0.4f;                     // 2.5 x too far
+        e.inv_depth_sigma = 1.5f * e.inv_depth;  // and not converged
+        if (drop) e.filtered = true;             // this edge not detected in this frame
+      }
+    }
+    WireFrameInput in;
+    in.stamp_s = 50.0 + k * kDt;
+    in.T_odom_cam = T;
+    in.gravity_known = in.metric_scale = true;
+    in.ground_z_m = 0.0;
+    in.v_odom_mps = Eigen::Vector3d(kSpeed, 0, 0);
+    WireFrameOutput out;
+    stage.process(in, cam, map, &out);
+    EXPECT_EQ(out.stats.fitted_chains, 0);  // no depth fit on the wire at all
+    if (first_confirmed < 0 && !out.wires.empty()) first_confirmed = k;
+    for (const auto& w : out.wires) {
+      EXPECT_LT(distToPolyline(Eigen::Vector3d(6.0, 0.0, 1.8), w.points_odom), 0.25)
+          << "frame " << k;
+    }
+    if (first_alert < 0 && !out.alerts.empty()) first_alert = k;
+    if (first_alert >= 0) {
+      ASSERT_EQ(out.alerts.size(), 1u) << "frame " << k;
+      const double d_true = 6.0 - x;
+      EXPECT_NEAR(out.alerts[0].distance_m, d_true, 0.1 * d_true) << "frame " << k;
+      EXPECT_EQ(out.alerts[0].level, kLevelHead);
+      ++checked;
+    }
+    for (const EdgePoint& e : map.points)
+      if (e.label == kLabelWire) {
+        EXPECT_EQ(chain_object[e.chain], wire_obj);
+      }
+  }
+  // Triangulation needs ~0.2 m of walking (5 frames) plus the 3-frame confirmation.
+  EXPECT_GE(first_confirmed, 5);
+  EXPECT_LE(first_confirmed, 15);
+  EXPECT_LE(first_alert, 18);
+  EXPECT_GT(checked, 40);
+}
+
+TEST(WireStage, FindsAWireWithoutUsableDepthByTriangulation) { runWireWithoutUsableDepth(false); }
+
+TEST(WireStage, TriangulationCopesWithRidgeEdgesComingAndGoing) { runWireWithoutUsableDepth(true); }
 
 }  // namespace
 }  // namespace twv

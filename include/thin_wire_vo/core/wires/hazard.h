@@ -22,8 +22,8 @@ struct WalkingFrame {
   Eigen::Vector3d origin_odom = Eigen::Vector3d::Zero();    // m
   Eigen::Vector3d forward_odom = Eigen::Vector3d::UnitX();  // unit, horizontal
   Eigen::Vector3d left_odom = Eigen::Vector3d::UnitY();     // unit, horizontal
-  double speed_mps = 0.0;       // along forward; 0 when the heading fallback is used
-  bool from_velocity = false;   // false: camera heading (standing)
+  double speed_mps = 0.0;      // along forward; 0 when the heading fallback is used
+  bool from_velocity = false;  // false: camera heading (standing)
 };
 
 // Walking frame from the horizontal velocity if |v_xy| >= min_speed_mps, else from the
@@ -33,15 +33,17 @@ bool makeWalkingFrame(const Eigen::Isometry3d& T_odom_cam, const Eigen::Vector3d
                       double min_speed_mps, WalkingFrame* wf);
 
 struct HazardGeometry {
-  bool hazard = false;     // part of the wire is in the corridor, ahead, in a hazard band
-  bool passed = false;     // the wire's corridor part at hazard height is behind the user
+  bool hazard = false;       // part of the wire is in the corridor, ahead, in a hazard band
+  bool passed = false;       // the wire's corridor part at hazard height is behind the user
   bool in_corridor = false;  // some part of the wire's extent is inside the corridor (any height)
-  uint8_t level = 0;       // kLevelTorso / kLevelHead (types.h) when hazard
-  double distance_m = std::numeric_limits<double>::quiet_NaN();  // along forward to the crossing, >= 0
+  uint8_t level = 0;         // kLevelTorso / kLevelHead (types.h) when hazard
+  double distance_m =
+      std::numeric_limits<double>::quiet_NaN();  // along forward to the crossing, >= 0
   double bearing_rad = std::numeric_limits<double>::quiet_NaN();  // of the closest hazardous point
   double height_m = std::numeric_limits<double>::quiet_NaN();     // above ground at the crossing
   double time_to_contact_s = std::numeric_limits<double>::infinity();
-  double min_height_m = std::numeric_limits<double>::quiet_NaN();  // lowest corridor point (or whole curve)
+  double min_height_m =
+      std::numeric_limits<double>::quiet_NaN();  // lowest corridor point (or whole curve)
 };
 
 // Where a wire curve meets the corridor (half width + margin). The contact point is the

@@ -23,7 +23,7 @@ struct DepthSample {
 struct PlaneDepthFit {
   Eigen::Vector3d n_cam = Eigen::Vector3d::Zero();  // 1/m
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();    // of n_cam, (1/m)^2
-  int used = 0;                 // samples given
+  int used = 0;                                     // samples given
   int inliers = 0;
   double residual_scale = 0.0;  // robust scale of the normalised residuals (1 = as reported)
   std::vector<uint8_t> inlier;  // per sample
@@ -73,6 +73,33 @@ struct WireCurve {
 bool fitWireCurve(const std::vector<Eigen::Vector3d>& pts_odom, const std::vector<double>& w,
                   const Eigen::Matrix3d& R_odom_model, WireCurve* curve, double* rms_z_m,
                   double* rms_lat_m);
+
+// One view of a wire: the camera centre and unit rays through points of its image.
+struct RayBundle {
+  double stamp = 0.0;                                     // s
+  Eigen::Vector3d center_odom = Eigen::Vector3d::Zero();  // m
+  std::vector<Eigen::Vector3d> dirs_odom;                 // unit
+  // Optional, one per ray (else empty): change of the ray direction (odom, per pixel) when
+  // its image point moves one pixel along the edge's unit image gradient. With it the
+  // triangulation estimates the offset of a ridge's two edges from its centre line, so views
+  // holding one, the other or both edges of a thin wire agree.
+  std::vector<Eigen::Vector3d> ridge_odom;
+};
+
+// Multi-view triangulation of a hanging wire: the vertical plane (of the model frame of
+// `init`) and the parabola of height in it that best explain the rays of several views.
+// Depth comes from parallax (forward motion, gait bob), not from per-point depth filters:
+// for a plane n.x = d the rays of every view, cut with the plane, must give one curve
+// z(s). Variable projection: Levenberg-Marquardt over (plane angle, d) from `init`, linear
+// least squares for the parabola (and the ridge offset, see RayBundle), Huber weights; ray
+// residuals have sigma range * sigma_ang_rad. `prior` (same model rotation as init) pulls the plane
+// with sigmas prior_sigma_d_m / prior_sigma_angle_rad. On success the extent of *out spans the
+// views' cuts, *sigma_d_m is the plane-offset sigma and *chi2 the normalised ray cost (1 = as
+// expected from sigma_ang_rad).
+bool triangulateWireCurve(const std::vector<const RayBundle*>& views, const WireCurve& init,
+                          const WireCurve& prior, double sigma_ang_rad, double prior_sigma_d_m,
+                          double prior_sigma_angle_rad, WireCurve* out, double* sigma_d_m,
+                          double* chi2);
 
 // Rotation odom <- model whose z is the given up vector (odom), x as close as possible to
 // the given forward direction.

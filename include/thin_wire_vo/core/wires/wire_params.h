@@ -12,33 +12,37 @@ struct WireParams {
   double max_depth_m = 25.0;             // m
 
   // --- Per-chain 3D fit (inverse depth on a plane through the wire, then a vertical curve).
-  int min_fit_points = 8;             // usable points a chain needs to be fitted
-  double outlier_sigma = 3.0;         // residual (in sigma units) beyond which a point is an outlier
-  double min_inlier_fraction = 0.6;   // of the usable points
-  double max_residual_scale = 3.0;    // robust residual scale / reported sigma: above, not one curve
-  double depth_correlation_points = 5.0;  // points per independent depth sample (mapping smooths along chains)
-  double min_length_m = 0.3;          // m, minimal 3D extent of a fitted fragment
-  double max_slope_deg = 60.0;        // deg, steeper chords are poles/vertical structure
-  double max_curve_rms_m = 0.05;      // m, height residual of the parabola fit (absolute part)
-  double max_curve_rms_rel = 0.01;    // fraction of the range added to max_curve_rms_m
-  double min_sag_curvature = -0.05;   // 1/m, z'' / 2 of the parabola; below: an arch, not a hanging wire
-  double max_sag_curvature = 0.5;     // 1/m, above: too curved for a wire
+  int min_fit_points = 8;            // usable points a chain needs to be fitted
+  double outlier_sigma = 3.0;        // residual (in sigma units) beyond which a point is an outlier
+  double min_inlier_fraction = 0.6;  // of the usable points
+  double max_residual_scale = 3.0;   // robust residual scale / reported sigma: above, not one curve
+  double depth_correlation_points =
+      5.0;                    // points per independent depth sample (mapping smooths along chains)
+  double min_length_m = 0.3;  // m, minimal 3D extent of a fitted fragment
+  double max_slope_deg = 60.0;      // deg, steeper chords are poles/vertical structure
+  double max_curve_rms_m = 0.05;    // m, height residual of the parabola fit (absolute part)
+  double max_curve_rms_rel = 0.01;  // fraction of the range added to max_curve_rms_m
+  double min_sag_curvature =
+      -0.05;  // 1/m, z'' / 2 of the parabola; below: an arch, not a hanging wire
+  double max_sag_curvature = 0.5;  // 1/m, above: too curved for a wire
 
   // --- Wire vs. other long edges.
-  double min_height_above_ground_m = 0.35;  // m, lines entirely below are ground lines (kerbs, rails)
-  int isolation_search_px = 24;       // px, scan half-length across the chain for background edges
-  int isolation_exclude_px = 3;       // px, skipped next to the chain (the wire's own ridge)
-  int isolation_sample_step = 3;      // scan every n-th chain point
+  double min_height_above_ground_m =
+      0.35;                       // m, lines entirely below are ground lines (kerbs, rails)
+  int isolation_search_px = 24;   // px, scan half-length across the chain for background edges
+  int isolation_exclude_px = 3;   // px, skipped next to the chain (the wire's own ridge)
+  int isolation_sample_step = 3;  // scan every n-th chain point
   double isolation_behind_ratio = 0.3;  // neighbour is behind if its rho < (1 - ratio) rho_wire
-  double same_surface_ratio = 0.15;   // neighbour is on the same surface if |d rho| < ratio rho_wire
+  double same_surface_ratio = 0.15;  // neighbour is on the same surface if |d rho| < ratio rho_wire
   double neighbour_max_rel_sigma = 0.3;  // sigma(rho)/rho of a neighbour that counts as evidence
-  double min_isolation_score = 0.5;   // 0..1, (behind+1)/(behind+same+2) a wire must keep
+  double min_isolation_score = 0.5;      // 0..1, (behind+1)/(behind+same+2) a wire must keep
 
   // --- Fragment merging (same frame).
   double merge_max_angle_deg = 12.0;  // deg, between horizontal directions
   double merge_dist_abs_m = 0.12;     // m, curve-to-curve distance gate (absolute part)
-  double merge_dist_rel = 0.12;       // fraction of the range added to the gate (correlated depth errors)
-  double merge_max_gap_m = 2.0;       // m, largest gap between fragments along the wire
+  double merge_dist_rel =
+      0.12;  // fraction of the range added to the gate (correlated depth errors)
+  double merge_max_gap_m = 2.0;  // m, largest gap between fragments along the wire
 
   // --- Tracking across frames.
   double assoc_dist_abs_m = 0.25;     // m, observation-to-track distance gate (absolute part)
@@ -50,8 +54,19 @@ struct WireParams {
   int confirm_window = 5;             // frames
   double track_timeout_s = 1.0;       // s, unconfirmed track dropped if unseen while in view
   double confirmed_track_timeout_s = 3.0;  // s, same for a confirmed wire
-  double out_of_view_timeout_s = 10.0;  // s, a track out of the field of view is kept this long
+  double out_of_view_timeout_s = 10.0;     // s, a track out of the field of view is kept this long
   double min_visible_fraction = 0.3;  // of a track's samples inside the image: it should be seen
+  double track_gate_px =
+      6.0;  // px, image distance of a chain to a track's projection (association without depth)
+  int min_chain_points = 20;  // points of a chain associated without depth
+  // Multi-view triangulation of a track from the rays of its recent views (parallax).
+  bool triangulate = true;  // refine tracks from rays (else per-point depths only)
+  double ray_angle_sigma_rad =
+      0.003;  // rad, angular noise of a ray through a wire's edge point (ridge half width incl.)
+  double ray_window_s = 1.5;  // s, views of a track used for triangulation
+  int ray_views = 10;         // views used per triangulation (evenly spread, newest included)
+  double depth_prior_rel =
+      0.15;  // sigma of the depth-based plane offset prior, fraction of the range
 
   // --- Hazard decision.
   double corridor_half_width_m = 0.5;  // m, half width of the walking corridor
@@ -61,7 +76,8 @@ struct WireParams {
   double head_max_height_m = 2.1;      // m above ground
   double height_margin_m = 0.1;        // m, band extension for height uncertainty
   double min_walk_speed_mps = 0.2;     // m/s, below it the camera heading is the walking direction
-  double walk_direction_tau_s = 1.0;   // s, low-pass time constant of the walking velocity (gait sway)
+  double walk_direction_tau_s =
+      1.0;  // s, low-pass time constant of the walking velocity (gait sway)
   double max_alert_distance_m = 10.0;  // m, crossings farther ahead are not alerted yet
   double passed_margin_m = 0.1;        // m, a crossing this far behind the camera is passed
   int alert_start_hits = 3;            // hazardous observations in the last alert_window frames
@@ -71,57 +87,104 @@ struct WireParams {
 
   template <class V>
   void visit(V& v) {
-    v("min_matches", min_matches, "consecutive matched frames an edge point needs for its depth to count");
-    v("max_rel_inv_depth_sigma", max_rel_inv_depth_sigma, "max sigma(rho)/rho (ratio) of a usable edge point");
+    v("min_matches", min_matches,
+      "consecutive matched frames an edge point needs for its depth to count");
+    v("max_rel_inv_depth_sigma", max_rel_inv_depth_sigma,
+      "max sigma(rho)/rho (ratio) of a usable edge point");
     v("min_depth_m", min_depth_m, "m, nearest usable depth");
     v("max_depth_m", max_depth_m, "m, farthest usable depth");
-    v("min_fit_points", min_fit_points, "usable points a wire-candidate chain needs to be fitted in 3D");
-    v("outlier_sigma", outlier_sigma, "residual in sigma units beyond which a point is a depth outlier");
-    v("min_inlier_fraction", min_inlier_fraction, "fraction of usable points that must fit one curve");
-    v("max_residual_scale", max_residual_scale, "max robust residual scale relative to the reported sigma");
-    v("depth_correlation_points", depth_correlation_points, "points per independent depth sample (inflates fit covariance)");
+    v("min_fit_points", min_fit_points,
+      "usable points a wire-candidate chain needs to be fitted in 3D");
+    v("outlier_sigma", outlier_sigma,
+      "residual in sigma units beyond which a point is a depth outlier");
+    v("min_inlier_fraction", min_inlier_fraction,
+      "fraction of usable points that must fit one curve");
+    v("max_residual_scale", max_residual_scale,
+      "max robust residual scale relative to the reported sigma");
+    v("depth_correlation_points", depth_correlation_points,
+      "points per independent depth sample (inflates fit covariance)");
     v("min_length_m", min_length_m, "m, minimal 3D extent of a fitted fragment");
-    v("max_slope_deg", max_slope_deg, "deg, max chord slope of a wire (steeper: pole/vertical edge)");
-    v("max_curve_rms_m", max_curve_rms_m, "m, max height rms about the fitted parabola (absolute part)");
+    v("max_slope_deg", max_slope_deg,
+      "deg, max chord slope of a wire (steeper: pole/vertical edge)");
+    v("max_curve_rms_m", max_curve_rms_m,
+      "m, max height rms about the fitted parabola (absolute part)");
     v("max_curve_rms_rel", max_curve_rms_rel, "fraction of the range added to max_curve_rms_m");
-    v("min_sag_curvature", min_sag_curvature, "1/m, min quadratic height coefficient (negative = arch, not hanging)");
+    v("min_sag_curvature", min_sag_curvature,
+      "1/m, min quadratic height coefficient (negative = arch, not hanging)");
     v("max_sag_curvature", max_sag_curvature, "1/m, max quadratic height coefficient of a wire");
-    v("min_height_above_ground_m", min_height_above_ground_m, "m, lines entirely below this height are ground lines");
-    v("isolation_search_px", isolation_search_px, "px, scan half-length across a chain for background edges");
-    v("isolation_exclude_px", isolation_exclude_px, "px, band next to the chain skipped by the scan (own ridge)");
+    v("min_height_above_ground_m", min_height_above_ground_m,
+      "m, lines entirely below this height are ground lines");
+    v("isolation_search_px", isolation_search_px,
+      "px, scan half-length across a chain for background edges");
+    v("isolation_exclude_px", isolation_exclude_px,
+      "px, band next to the chain skipped by the scan (own ridge)");
     v("isolation_sample_step", isolation_sample_step, "scan across every n-th chain point");
-    v("isolation_behind_ratio", isolation_behind_ratio, "neighbour is behind if rho < (1 - ratio) rho_wire");
-    v("same_surface_ratio", same_surface_ratio, "neighbour on the same surface if |rho - rho_wire| < ratio rho_wire");
-    v("neighbour_max_rel_sigma", neighbour_max_rel_sigma, "max sigma(rho)/rho of a neighbour used as evidence");
-    v("min_isolation_score", min_isolation_score, "0..1, min (behind+1)/(behind+same+2) of a confirmed wire");
-    v("merge_max_angle_deg", merge_max_angle_deg, "deg, max angle between fragments merged into one wire");
+    v("isolation_behind_ratio", isolation_behind_ratio,
+      "neighbour is behind if rho < (1 - ratio) rho_wire");
+    v("same_surface_ratio", same_surface_ratio,
+      "neighbour on the same surface if |rho - rho_wire| < ratio rho_wire");
+    v("neighbour_max_rel_sigma", neighbour_max_rel_sigma,
+      "max sigma(rho)/rho of a neighbour used as evidence");
+    v("min_isolation_score", min_isolation_score,
+      "0..1, min (behind+1)/(behind+same+2) of a confirmed wire");
+    v("merge_max_angle_deg", merge_max_angle_deg,
+      "deg, max angle between fragments merged into one wire");
     v("merge_dist_abs_m", merge_dist_abs_m, "m, fragment merge distance gate (absolute part)");
     v("merge_dist_rel", merge_dist_rel, "fraction of the range added to the merge gate");
     v("merge_max_gap_m", merge_max_gap_m, "m, largest gap along the wire between merged fragments");
-    v("assoc_dist_abs_m", assoc_dist_abs_m, "m, observation-to-track distance gate (absolute part)");
+    v("assoc_dist_abs_m", assoc_dist_abs_m,
+      "m, observation-to-track distance gate (absolute part)");
     v("assoc_dist_rel", assoc_dist_rel, "fraction of the range added to the association gate");
-    v("assoc_max_angle_deg", assoc_max_angle_deg, "deg, max angle between an observation and its track");
-    v("track_memory_s", track_memory_s, "s, time constant of observation weights in a track (follows sway)");
+    v("assoc_max_angle_deg", assoc_max_angle_deg,
+      "deg, max angle between an observation and its track");
+    v("track_memory_s", track_memory_s,
+      "s, time constant of observation weights in a track (follows sway)");
     v("track_max_observations", track_max_observations, "observations kept per track");
-    v("confirm_hits", confirm_hits, "observations in the last confirm_window frames that confirm a wire");
+    v("confirm_hits", confirm_hits,
+      "observations in the last confirm_window frames that confirm a wire");
     v("confirm_window", confirm_window, "frames of the confirmation window");
-    v("track_timeout_s", track_timeout_s, "s, an unconfirmed track unseen while in view is dropped after this");
+    v("track_timeout_s", track_timeout_s,
+      "s, an unconfirmed track unseen while in view is dropped after this");
     v("confirmed_track_timeout_s", confirmed_track_timeout_s, "s, same for a confirmed wire");
-    v("out_of_view_timeout_s", out_of_view_timeout_s, "s, a track outside the field of view is kept this long");
-    v("min_visible_fraction", min_visible_fraction, "fraction of a track's samples in the image for it to count as in view");
+    v("out_of_view_timeout_s", out_of_view_timeout_s,
+      "s, a track outside the field of view is kept this long");
+    v("min_visible_fraction", min_visible_fraction,
+      "fraction of a track's samples in the image for it to count as in view");
+    v("track_gate_px", track_gate_px,
+      "px, median image distance of a chain to a track's projected curve to associate it without "
+      "depth");
+    v("min_chain_points", min_chain_points,
+      "points a chain needs to be associated with a track without depth");
+    v("triangulate", triangulate,
+      "refine each track by multi-view triangulation of the rays of its recent views");
+    v("ray_angle_sigma_rad", ray_angle_sigma_rad,
+      "rad, angular noise of the ray through an edge point");
+    v("ray_window_s", ray_window_s, "s, time window of the views used to triangulate a track");
+    v("ray_views", ray_views,
+      "views used per triangulation (evenly spread over the window, newest included)");
+    v("depth_prior_rel", depth_prior_rel,
+      "sigma of the per-point-depth prior on a track's plane offset, fraction of its range");
     v("corridor_half_width_m", corridor_half_width_m, "m, half width of the walking corridor");
     v("corridor_margin_m", corridor_margin_m, "m, margin added to the corridor half width");
     v("torso_min_height_m", torso_min_height_m, "m above ground, bottom of the torso band");
-    v("head_min_height_m", head_min_height_m, "m above ground, top of the torso band and bottom of the head band");
+    v("head_min_height_m", head_min_height_m,
+      "m above ground, top of the torso band and bottom of the head band");
     v("head_max_height_m", head_max_height_m, "m above ground, top of the head band");
-    v("height_margin_m", height_margin_m, "m, extension of the hazard bands for height uncertainty");
-    v("min_walk_speed_mps", min_walk_speed_mps, "m/s, below it the camera heading gives the walking direction");
-    v("walk_direction_tau_s", walk_direction_tau_s, "s, low-pass time constant of the walking velocity");
-    v("max_alert_distance_m", max_alert_distance_m, "m, corridor crossings farther ahead are not alerted");
-    v("passed_margin_m", passed_margin_m, "m, a crossing this far behind the camera counts as passed");
-    v("alert_start_hits", alert_start_hits, "hazardous observations in the last alert_window frames that start an alert");
+    v("height_margin_m", height_margin_m,
+      "m, extension of the hazard bands for height uncertainty");
+    v("min_walk_speed_mps", min_walk_speed_mps,
+      "m/s, below it the camera heading gives the walking direction");
+    v("walk_direction_tau_s", walk_direction_tau_s,
+      "s, low-pass time constant of the walking velocity");
+    v("max_alert_distance_m", max_alert_distance_m,
+      "m, corridor crossings farther ahead are not alerted");
+    v("passed_margin_m", passed_margin_m,
+      "m, a crossing this far behind the camera counts as passed");
+    v("alert_start_hits", alert_start_hits,
+      "hazardous observations in the last alert_window frames that start an alert");
     v("alert_window", alert_window, "frames of the alert start window");
-    v("alert_hold_s", alert_hold_s, "s, an alert outlives a loss of hazard geometry this long (no flicker)");
+    v("alert_hold_s", alert_hold_s,
+      "s, an alert outlives a loss of hazard geometry this long (no flicker)");
     v("min_alert_confidence", min_alert_confidence, "0..1, minimal confidence of an alert");
   }
 };

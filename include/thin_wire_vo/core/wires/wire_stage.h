@@ -39,21 +39,26 @@ struct WireFrameInput {
   // EdgePoint::inv_depth and inv_depth_sigma times this = 1/m (1/FrameResult::scale if the
   // map is in visual units; 1 if already metric).
   double inv_depth_scale = 1.0;
-  bool metric_scale = false;     // scale known (IMU or camera height): heights mean metres
+  bool metric_scale = false;      // scale known (IMU or camera height): heights mean metres
   double scale_confidence = 1.0;  // 0..1, multiplies the alert confidence
-  double ground_z_m = std::numeric_limits<double>::quiet_NaN();  // ground height in odom under the camera
+  double ground_z_m =
+      std::numeric_limits<double>::quiet_NaN();  // ground height in odom under the camera
   double camera_height_m = 1.3;  // m, fallback when ground_z_m is NaN: ground = camera z - this
   Eigen::Vector3d v_odom_mps = Eigen::Vector3d::Zero();  // walking velocity in odom, m/s
 };
 
 struct WireStageStats {
-  int candidate_chains = 0;   // chains labelled wire candidate
-  int fitted_chains = 0;      // with enough depth and a consistent plane fit
+  int candidate_chains = 0;  // chains labelled wire candidate
+  int fitted_chains = 0;     // with enough depth and a consistent plane fit
   int rejected_ground = 0, rejected_vertical = 0, rejected_shape = 0;
-  int observations = 0;       // after fragment merging
+  int observations = 0;        // after fragment merging
+  int image_associations = 0;  // chains without depth fit that continued a track (image gate)
+  int loose_chains = 0;        // candidate chains without a usable depth fit
+  int tentatives = 0;          // chains followed in the image, not yet triangulated
+  int promoted = 0;            // tentatives triangulated into new tracks this frame
   int tracks = 0, confirmed = 0, alerts = 0;
-  int wire_points = 0;        // points labelled kLabelWire
-  double ms = 0.0;            // wall time of process(), ms
+  int wire_points = 0;  // points labelled kLabelWire
+  double ms = 0.0;      // wall time of process(), ms
 };
 
 struct WireFrameOutput {
