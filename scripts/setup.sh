@@ -19,6 +19,8 @@ PKGS=(
   librostest-dev rosbash
   libeigen3-dev libopencv-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev
   clang libclang-rt-14-dev
+  libasound2-dev
+  rviz python3-rviz python3-python-qt-binding python3-pyqt5 xvfb xauth imagemagick libgl1-mesa-dri
 )
 missing=()
 for p in "${PKGS[@]}"; do
