@@ -34,6 +34,8 @@
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>yaml-cpp</depend>
+  <build_depend>libasound2-dev</build_depend>  <!-- alert_cues: optional, libasound is dlopened -->
+  <exec_depend>rviz</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>
 
