@@ -7,6 +7,9 @@ general:
   use_imu: true  # fuse the IMU when samples arrive; without samples runs visual-only
   max_time_gap_s: 1  # s, a forward time jump larger than this resets tracking
   camera_height_m: 1.3  # m, nominal camera height above the ground (scale fallback without IMU)
+  camera_height_sigma_m: 0.1  # m, uncertainty of camera_height_m (person, posture)
+  camera_height_scale: true  # without an IMU scale, take the metric scale from the ground plane and camera_height_m (false: visual units)
+  no_imu_warning_s: 1  # s of frames without IMU samples (use_imu true) before a warning
 edges:
   sigma0: 1  # px, fine Gaussian sigma; the gradient is taken on this scale
   sigma1: 1.6  # px, coarse Gaussian sigma of the difference of Gaussians
@@ -24,3 +27,179 @@ edges:
   wire_max_curvature: 0.05  # 1/px, max mean absolute curvature of a wire candidate
   wire_max_ridge_width_px: 10  # px, max width of a wire ridge (distance to the opposite-polarity edge)
   wire_min_pair_fraction: 0.6  # fraction of a candidate's points that must have an opposite-polarity partner
+tracking:
+  max_points: 1200  # points used by tracking at the finest level (budget, best-constrained first)
+  coarse_max_points: 500  # points used by tracking at the coarse pyramid levels
+  pyramid_levels: 3  # levels of the edge index pyramid (cells of 1, 2, 4, ... px); 1 = no coarse-to-fine
+  search_range_px: 4  # px, match search range along the gradient at the finest level
+  coarse_search_cells: 10  # cells, match search range at the coarse levels (x cell size in px)
+  fine_iterations: 6  # Levenberg-Marquardt iterations at the finest level
+  coarse_iterations: 6  # Levenberg-Marquardt iterations per coarse level
+  huber_px: 1  # px, Huber threshold of the residual at the finest level (scaled by the cell size)
+  localization_sigma_px: 0.5  # px, edge localisation error used to weight residuals
+  max_grad_angle_deg: 40  # deg, max gradient-direction difference of a tracking match
+  max_grad_ratio: 2.5  # max ratio of the gradient norms of a tracking match (either way)
+  min_track_sigma_ratio: 4  # points with inverse-depth sigma above this x the best-quartile sigma are not used
+  min_matches: 40  # inlier matches below this -> tracking lost
+  min_quality: 0.15  # 0..1, tracking quality (inlier fraction of used points) below this -> lost
+  max_rotation_rad: 0.6  # rad, estimated inter-frame rotation above this -> lost (diverged)
+  max_translation_rel: 0.6  # translation x median inverse depth above this -> lost (diverged)
+  image_margin_px: 2  # px, warped points closer than this to the image border are not matched
+  marginal_depth_likelihood: false  # weight residuals by the depth uncertainty at the current motion estimate with the Gaussian log-normaliser (rotation-dominant while depth is unconverged); false = weights fixed at the initial guess
+  translation_prior_sigma_rel: 0  # sigma of the translation prior around the initial guess, relative to the median depth (0 = off); keeps ambiguous lateral motion from being explained by translation while depth is unconverged
+mapping:
+  init_inv_depth: 0.25  # 1/unit, inverse-depth prior of a fresh map (fixes the monocular scale at start)
+  init_sigma_rel: 1  # sigma of the prior of a fresh map, relative to its inverse depth
+  new_point_sigma_rel: 1  # sigma of new unmatched points without nearby prior, relative to the map median inverse depth
+  search_sigmas: 2.5  # epipolar search covers the predicted inverse depth +- this many sigmas
+  max_search_px: 40  # px, maximal length of the epipolar search segment
+  search_margin_px: 1.5  # px, extension of the epipolar search beyond both ends (motion error)
+  search_step_px: 0.7  # px, sampling step along the epipolar line
+  max_grad_angle_deg: 40  # deg, max gradient-direction difference of a mapping match
+  max_grad_ratio: 2.5  # max ratio of the gradient norms of a mapping match (either way)
+  localization_sigma_px: 0.5  # px, edge localisation error along the gradient (measurement noise)
+  min_epipolar_cos: 0.2  # |cos| of the angle between epipolar line and gradient below which a match gives no depth
+  gate_sigmas: 3  # innovation gate of the inverse-depth Kalman update, in sigmas
+  process_noise_rel: 0.01  # inverse-depth process noise per frame, relative to the inverse depth
+  min_inv_depth: 0.001  # 1/unit, lower clamp of inverse depth (farthest depth)
+  max_inv_depth: 10  # 1/unit, upper clamp of inverse depth (nearest depth)
+  warp_prior_radius_px: 2  # px, radius along the gradient for a forward-warped depth prior
+  regularize: true  # smooth inverse depth along linked chains (never across discontinuities)
+  reg_max_angle_deg: 30  # deg, chain neighbours with larger gradient-direction difference are not averaged
+  reg_gate_sigmas: 2  # chain neighbours whose inverse depths differ by more sigmas are not averaged
+bootstrap:
+  enable: true  # bundle-adjust the first frames of every fresh map (keyframe depths + poses)
+  trigger_parallax_rel: 0.04  # solve when the translation from the keyframe x median inverse depth reaches this
+  store_parallax_rel: 0.008  # keep a frame for the bundle each time the camera moved this much (translation x median inverse depth)
+  max_frames: 8  # frames kept for the bundle besides the keyframe
+  min_frames: 3  # frames needed to solve the bundle
+  max_points: 1500  # keyframe points in the bundle
+  min_observations: 3  # frames a keyframe point must be matched in to enter the bundle
+  iterations: 10  # Gauss-Newton iterations of the bundle
+  search_range_px: 3  # px, match search range along the gradient in the bundle
+  huber_px: 1  # px, Huber threshold of the bundle residuals
+  max_grad_angle_deg: 40  # deg, gradient-direction compatibility of a bundle match
+  max_grad_ratio: 2.5  # gradient-norm compatibility of a bundle match (either way)
+  sweep_steps: 48  # inverse-depth samples of the per-point plane sweep that initialises the bundle
+  sweep_max_rel: 6  # the plane sweep covers inverse depth 0 .. this x the median
+  min_inlier_fraction: 0.5  # 0..1, bundle rejected when fewer of its observations are inliers
+vo:
+  kf_max_translation_rel: 0.03  # a new keyframe is taken when the translation from the keyframe x median inverse depth exceeds this
+  kf_max_rotation_deg: 5  # deg, a new keyframe is taken when the rotation from the keyframe exceeds this
+  kf_min_quality: 0.45  # 0..1, a new keyframe is taken when the tracking quality falls below this
+  kf_max_age_s: 3  # s, a new keyframe is taken at least this often
+  min_init_points: 150  # edge points a frame needs to (re)initialise the depth map
+  recover_window_s: 0.5  # s, after a tracking failure the last good map is tried this long before re-initialising
+  extrapolate_window_s: 0.25  # s, while lost the pose follows the constant-velocity model this long, then holds
+  retry_without_prior: true  # on failure retry tracking from zero motion before declaring the frame lost
+imu:
+  time_offset_s: 0  # s, IMU clock minus camera clock: t_imu = t_cam + offset
+  gap_threshold_s: 0.1  # s, a larger spacing between IMU samples makes the frame interval invalid (visual-only)
+  max_extrapolation_s: 0.02  # s, the first/last IMU sample is held this far beyond the data
+  duplicate_tolerance_s: 1e-06  # s, a sample this close to a stored stamp is a duplicate and dropped
+  buffer_duration_s: 20  # s of IMU samples kept in memory
+  buffer_max_samples: 20000  # samples, hard cap of the IMU buffer
+  gyro_saturation_radps: 34.9  # rad/s, a gyro axis at or above this magnitude is saturated
+  accel_saturation_mps2: 156.9  # m/s^2, an accelerometer axis at or above this magnitude is saturated
+  clip_min_gyro_radps: 8.7  # rad/s, runs of equal gyro values above this magnitude are clipping
+  clip_min_accel_mps2: 19.6  # m/s^2, runs of equal accel values above this magnitude are clipping
+  clip_run_samples: 3  # samples, length of a run of equal values that counts as clipping
+  still_window_s: 1  # s, window analysed for stillness (bias and gravity initialisation)
+  still_block_s: 0.1  # s, stillness spreads are measured on means over blocks of this length (vibration averages out)
+  still_gyro_std_radps: 0.02  # rad/s, max standard deviation of the gyro block means in a still window
+  still_accel_std_mps2: 0.15  # m/s^2, max standard deviation of the accelerometer block means in a still window
+  still_max_gyro_radps: 0.1  # rad/s, max mean gyro magnitude (bias) of a still window
+  still_accel_norm_tol_mps2: 0.8  # m/s^2, max difference of the mean accel norm from gravity when still
+  gravity_mps2: 9.80665  # m/s^2, magnitude of gravity
+  init_timeout_s: 3  # s of IMU data without a still period before gravity is initialised while moving
+  gyro_bias_sigma_radps: 0.02  # rad/s, prior sigma of the gyro bias when initialised while moving
+  gyro_bias_walk_radps_sqrts: 0.0002  # rad/s/sqrt(s), gyro bias random walk of the bias tracker
+  gyro_noise_radps: 0.01  # rad/s, per-sample gyro noise (weight of still-period bias updates)
+  visual_rotation_sigma_rad: 0.002  # rad, noise of a frame-to-frame visual rotation (bias tracking)
+  bias_outlier_rad: 0.035  # rad, gyro-vs-visual rotation disagreements above this are ignored
+  scale_span_min_s: 0.15  # s, shortest span of the velocity-difference triplets of the scale estimator
+  scale_span_max_s: 0.6  # s, longest span of the velocity-difference triplets
+  scale_span_count: 3  # number of spans, geometrically spaced between min and max
+  scale_forget_s: 15  # s of excited motion, time constant of the scale estimator's forgetting
+  scale_meas_sigma_mps2: 0.15  # m/s^2, assumed noise of one triplet equation
+  scale_min_excitation_mps2: 0.3  # m/s^2, rms linear acceleration needed for full scale confidence
+  scale_target_rel_sigma: 0.03  # relative scale sigma below which the scale counts as converged
+  scale_min_time_s: 2  # s of excited motion before the scale is reported
+  accel_bias_sigma_mps2: 0.2  # m/s^2, prior sigma of the accelerometer bias
+  scale_refine_gravity: true  # estimate a small tilt of gravity together with the scale
+  gravity_tilt_sigma_deg: 2  # deg, prior sigma of the gravity tilt
+  T_cam_imu: ""  # IMU pose in the camera frame 'x y z qx qy qz qw' (m), used when no dataset/tf extrinsic; empty = identity
+ground:
+  min_depression_deg: 8  # deg, a ground candidate is seen at least this far below the horizon
+  max_range_ratio: 8  # ratio, points farther (horizontally) than this times the camera height are ignored
+  cell_rel: 0.05  # voxel size relative to the median drop below the camera; candidates are thinned to one per voxel (support = area, not point density)
+  bin_rel: 0.02  # relative width of a bin of the log-height histogram
+  inlier_rel: 0.05  # relative height tolerance of a ground-plane inlier
+  max_tilt_deg: 8  # deg, max angle between the fitted ground normal and up
+  ransac_iterations: 128  # tilted-plane hypotheses drawn per frame
+  min_inliers: 30  # voxels, minimal ground inliers for a valid estimate
+  min_inlier_fraction: 0.15  # fraction of the candidate voxels below the horizon that must be inliers
+  max_below_fraction: 0.2  # max voxels clearly below the plane per inlier (the ground is the lowest surface)
+  smoothing_s: 0.5  # s, time constant of the ground-height low-pass filter
+  max_jump_rel: 0.05  # relative ground-height change accepted at once; larger ones need confirmation
+  reacquire_frames: 5  # frames, consistent estimates needed to accept a ground-height jump
+wires:
+  min_matches: 3  # consecutive matched frames an edge point needs for its depth to count
+  max_rel_inv_depth_sigma: 0.3  # max sigma(rho)/rho (ratio) of a usable edge point
+  min_depth_m: 0.3  # m, nearest usable depth
+  max_depth_m: 25  # m, farthest usable depth
+  min_fit_points: 8  # usable points a wire-candidate chain needs to be fitted in 3D
+  outlier_sigma: 3  # residual in sigma units beyond which a point is a depth outlier
+  min_inlier_fraction: 0.6  # fraction of usable points that must fit one curve
+  max_residual_scale: 3  # max robust residual scale relative to the reported sigma
+  depth_correlation_points: 5  # points per independent depth sample (inflates fit covariance)
+  min_length_m: 0.3  # m, minimal 3D extent of a fitted fragment
+  max_slope_deg: 60  # deg, max chord slope of a wire (steeper: pole/vertical edge)
+  max_curve_rms_m: 0.05  # m, max height rms about the fitted parabola (absolute part)
+  max_curve_rms_rel: 0.01  # fraction of the range added to max_curve_rms_m
+  min_sag_curvature: -0.05  # 1/m, min quadratic height coefficient (negative = arch, not hanging)
+  max_sag_curvature: 0.5  # 1/m, max quadratic height coefficient of a wire
+  min_height_above_ground_m: 0.35  # m, lines entirely below this height are ground lines
+  isolation_search_px: 24  # px, scan half-length across a chain for background edges
+  isolation_exclude_px: 3  # px, band next to the chain skipped by the scan (own ridge)
+  isolation_sample_step: 3  # scan across every n-th chain point
+  isolation_behind_ratio: 0.3  # neighbour is behind if rho < (1 - ratio) rho_wire
+  same_surface_ratio: 0.15  # neighbour on the same surface if |rho - rho_wire| < ratio rho_wire
+  neighbour_max_rel_sigma: 0.3  # max sigma(rho)/rho of a neighbour used as evidence
+  min_isolation_score: 0.5  # 0..1, min (behind+1)/(behind+same+2) of a confirmed wire
+  merge_max_angle_deg: 12  # deg, max angle between fragments merged into one wire
+  merge_dist_abs_m: 0.12  # m, fragment merge distance gate (absolute part)
+  merge_dist_rel: 0.12  # fraction of the range added to the merge gate
+  merge_max_gap_m: 2  # m, largest gap along the wire between merged fragments
+  assoc_dist_abs_m: 0.25  # m, observation-to-track distance gate (absolute part)
+  assoc_dist_rel: 0.15  # fraction of the range added to the association gate
+  assoc_max_angle_deg: 20  # deg, max angle between an observation and its track
+  track_memory_s: 0.5  # s, time constant of observation weights in a track (follows sway)
+  track_max_observations: 12  # observations kept per track
+  confirm_hits: 3  # observations in the last confirm_window frames that confirm a wire
+  confirm_window: 5  # frames of the confirmation window
+  track_timeout_s: 1  # s, an unconfirmed track unseen while in view is dropped after this
+  confirmed_track_timeout_s: 3  # s, same for a confirmed wire
+  out_of_view_timeout_s: 10  # s, a track outside the field of view is kept this long
+  min_visible_fraction: 0.3  # fraction of a track's samples in the image for it to count as in view
+  track_gate_px: 6  # px, median image distance of a chain to a track's projected curve to associate it without depth
+  min_chain_points: 20  # points a chain needs to be associated with a track without depth
+  triangulate: true  # refine each track by multi-view triangulation of the rays of its recent views
+  ray_angle_sigma_rad: 0.003  # rad, angular noise of the ray through an edge point
+  ray_window_s: 1.5  # s, time window of the views used to triangulate a track
+  ray_views: 10  # views used per triangulation (evenly spread over the window, newest included)
+  depth_prior_rel: 0.15  # sigma of the per-point-depth prior on a track's plane offset, fraction of its range
+  corridor_half_width_m: 0.5  # m, half width of the walking corridor
+  corridor_margin_m: 0.15  # m, margin added to the corridor half width
+  torso_min_height_m: 0.9  # m above ground, bottom of the torso band
+  head_min_height_m: 1.5  # m above ground, top of the torso band and bottom of the head band
+  head_max_height_m: 2.1  # m above ground, top of the head band
+  height_margin_m: 0.1  # m, extension of the hazard bands for height uncertainty
+  min_walk_speed_mps: 0.2  # m/s, below it the camera heading gives the walking direction
+  walk_direction_tau_s: 1  # s, low-pass time constant of the walking velocity
+  max_alert_distance_m: 10  # m, corridor crossings farther ahead are not alerted
+  passed_margin_m: 0.1  # m, a crossing this far behind the camera counts as passed
+  alert_start_hits: 3  # hazardous observations in the last alert_window frames that start an alert
+  alert_window: 5  # frames of the alert start window
+  alert_hold_s: 0.4  # s, an alert outlives a loss of hazard geometry this long (no flicker)
+  min_alert_confidence: 0.2  # 0..1, minimal confidence of an alert

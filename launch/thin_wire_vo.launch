@@ -29,7 +29,7 @@
   <arg name="base_frame" default="" doc="child frame of odom in tf and odometry; empty = the image frame_id"/>
   <arg name="odom_frame" default="odom"/>
   <arg name="publish_tf" default="true"/>
-  <arg name="imu_time_offset_s" default="0.0" doc="s, added to IMU stamps (t_cam = t_imu + offset)"/>
+  <arg name="imu_time_offset_s" default="0.0" doc="s, IMU clock minus camera clock (t_imu = t_cam + offset); sets ~imu/time_offset_s"/>
   <arg name="output" default="screen"/>
 
   <arg name="_own_manager" value="$(eval str(arg('manager')) == '' and not arg('standalone'))"/>
@@ -49,7 +49,7 @@
     <param name="base_frame" value="$(arg base_frame)"/>
     <param name="odom_frame" value="$(arg odom_frame)"/>
     <param name="publish_tf" value="$(arg publish_tf)"/>
-    <param name="imu_time_offset_s" value="$(arg imu_time_offset_s)"/>
+    <param name="imu/time_offset_s" value="$(arg imu_time_offset_s)"/>
     <remap from="image" to="$(arg image)"/>
     <remap if="$(arg _remap_info)" from="$(arg _derived_info)" to="$(arg camera_info)"/>
     <remap from="imu" to="$(arg imu)"/>
@@ -63,7 +63,7 @@
     <param name="base_frame" value="$(arg base_frame)"/>
     <param name="odom_frame" value="$(arg odom_frame)"/>
     <param name="publish_tf" value="$(arg publish_tf)"/>
-    <param name="imu_time_offset_s" value="$(arg imu_time_offset_s)"/>
+    <param name="imu/time_offset_s" value="$(arg imu_time_offset_s)"/>
     <remap from="image" to="$(arg image)"/>
     <remap if="$(arg _remap_info)" from="$(arg _derived_info)" to="$(arg camera_info)"/>
     <remap from="imu" to="$(arg imu)"/>

@@ -216,15 +216,14 @@ bool sameCamera(const CameraModel& a, const CameraModel& b) {
          a.p2 == b.p2 && a.k3 == b.k3;
 }
 
-ImuSample imuFromMsg(const sensor_msgs::Imu& msg, const Eigen::Matrix3d& R_cam_imu,
-                     double time_offset_s) {
+ImuSample imuFromMsg(const sensor_msgs::Imu& msg) {
   ImuSample s;
-  s.t = msg.header.stamp.toSec() + time_offset_s;
+  s.t = msg.header.stamp.toSec();
   const Eigen::Vector3d w(msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z);
   const Eigen::Vector3d a(msg.linear_acceleration.x, msg.linear_acceleration.y,
                           msg.linear_acceleration.z);
-  s.gyro = R_cam_imu * w;
-  s.accel = R_cam_imu * a;
+  s.gyro = w;
+  s.accel = a;
   return s;
 }
 
@@ -277,6 +276,19 @@ void toStatusMsg(const FrameResult& r, uint32_t frames_dropped, const std_msgs::
   m->ground_height_m = static_cast<float>(r.ground_height_m);
   m->imu_active = r.imu_active;
   m->imu_samples_dropped = u(r.imu_samples_dropped);
+  m->map_matched_points = u(r.map_matched_points);
+  m->depth_updates = u(r.depth_updates);
+  m->median_inv_depth = static_cast<float>(r.median_inv_depth);
+  m->tracking_rms_px = static_cast<float>(r.tracking_rms_px);
+  m->keyframe = r.keyframe;
+  m->rotation_prior = r.rotation_prior;
+  m->scale_imu = static_cast<float>(r.scale_imu);
+  m->scale_imu_confidence = static_cast<float>(r.scale_imu_confidence);
+  m->scale_camera_height = static_cast<float>(r.scale_height);
+  m->scales_consistent = r.scales_consistent;
+  m->imu_warning = r.imu_warning;
+  m->wires = static_cast<uint32_t>(r.wires.size());
+  m->alerts = static_cast<uint32_t>(r.alerts.size());
 }
 
 void toAlertArrayMsg(const FrameResult& r, const std_msgs::Header& header_odom,

@@ -77,7 +77,6 @@ void VoNodelet::loadParams(ros::NodeHandle& pnh) {
   pnh.param("odom_frame", opt_.odom_frame, opt_.odom_frame);
   pnh.param("publish_tf", opt_.publish_tf, opt_.publish_tf);
   pnh.param("path_max_length", opt_.path_max_length, opt_.path_max_length);
-  pnh.param("imu_time_offset_s", opt_.imu_time_offset_s, opt_.imu_time_offset_s);
   pnh.param("imu_tf_timeout_s", opt_.imu_tf_timeout_s, opt_.imu_tf_timeout_s);
   pnh.param("image_queue_size", opt_.image_queue_size, opt_.image_queue_size);
   pnh.param("imu_queue_size", opt_.imu_queue_size, opt_.imu_queue_size);
@@ -86,19 +85,6 @@ void VoNodelet::loadParams(ros::NodeHandle& pnh) {
   pnh.param("imu_stale_s", opt_.imu_stale_s, opt_.imu_stale_s);
   // ~use_imu is a short alias of ~general/use_imu (it also decides whether to subscribe).
   pnh.param("use_imu", params_.general.use_imu, params_.general.use_imu);
-  std::vector<double> R;
-  if (pnh.getParam("R_cam_imu", R)) {
-    if (R.size() == 9) {
-      for (int i = 0; i < 9; ++i) opt_.R_cam_imu(i / 3, i % 3) = R[i];
-      const Eigen::Matrix3d E = opt_.R_cam_imu * opt_.R_cam_imu.transpose();
-      if (!(E - Eigen::Matrix3d::Identity()).isZero(1e-3) || opt_.R_cam_imu.determinant() < 0) {
-        NODELET_ERROR("~R_cam_imu is not a rotation matrix; using identity");
-        opt_.R_cam_imu.setIdentity();
-      }
-    } else {
-      NODELET_ERROR("~R_cam_imu needs 9 values (row-major), got %zu; using identity", R.size());
-    }
-  }
   opt_.image_queue_size = std::max(1, opt_.image_queue_size);
   opt_.imu_queue_size = std::max(1, opt_.imu_queue_size);
   opt_.path_max_length = std::max(1, opt_.path_max_length);
@@ -110,7 +96,6 @@ void VoNodelet::onInit() {
   loadParams(pnh);
   pipeline_ = std::make_unique<twv::Pipeline>(params_);
   to_mono8_ = twv::ImageToMono8(opt_.mono16_shift);
-  R_cam_imu_ = opt_.R_cam_imu;
   path_.header.frame_id = opt_.odom_frame;
 
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_, nh, true);
@@ -227,6 +212,7 @@ void VoNodelet::onImage(const sensor_msgs::ImageConstPtr& img,
   }
   last_state_ = r.state;
   last_total_ms_ = r.times.total;
+  last_imu_warning_ = r.imu_warning;
   publishOutputs(r, *img, gray);
 }
 
@@ -344,12 +330,18 @@ void VoNodelet::publishOutputs(const twv::FrameResult& r, const sensor_msgs::Ima
   }
 }
 
+// IMU -> camera extrinsic, in order: tf between the IMU's and the camera's frame_id (a
+// dataset_player publishes the dataset's T_BS there), identity when both frames are the
+// same, else the pipeline's imu/T_cam_imu parameter.
 bool VoNodelet::resolveImuRotation(const std::string& imu_frame) {
   if (imu_rot_resolved_) return true;
-  if (imu_frame.empty() || imu_frame == cam_frame_) {
-    R_cam_imu_ = imu_frame.empty() ? opt_.R_cam_imu : Eigen::Matrix3d::Identity();
-    imu_rot_source_ = imu_frame.empty() ? "parameter R_cam_imu (IMU frame_id empty)"
-                                        : "identity (IMU frame = camera frame)";
+  if (imu_frame.empty()) {
+    imu_rot_source_ = "parameter imu/T_cam_imu (IMU frame_id empty)";
+    return imu_rot_resolved_ = true;
+  }
+  if (imu_frame == cam_frame_) {
+    pipeline_->setImuExtrinsic(Eigen::Isometry3d::Identity());
+    imu_rot_source_ = "identity (IMU frame = camera frame)";
     return imu_rot_resolved_ = true;
   }
   if (cam_frame_.empty()) return false;  // wait for the first image to know the camera frame
@@ -359,15 +351,14 @@ bool VoNodelet::resolveImuRotation(const std::string& imu_frame) {
   }
   try {
     const auto tf = tf_buffer_.lookupTransform(cam_frame_, imu_frame, ros::Time(0));
-    R_cam_imu_ = tf2::transformToEigen(tf).rotation();
+    pipeline_->setImuExtrinsic(tf2::transformToEigen(tf));
     imu_rot_source_ = "tf " + imu_frame + " -> " + cam_frame_;
     return imu_rot_resolved_ = true;
   } catch (const tf2::TransformException&) {
   }
   if ((ros::WallTime::now() - imu_wait_start_).toSec() > opt_.imu_tf_timeout_s) {
-    R_cam_imu_ = opt_.R_cam_imu;
-    imu_rot_source_ = "parameter R_cam_imu (no tf " + imu_frame + " -> " + cam_frame_ + ")";
-    NODELET_WARN("no tf from IMU frame '%s' to camera frame '%s': using ~R_cam_imu",
+    imu_rot_source_ = "parameter imu/T_cam_imu (no tf " + imu_frame + " -> " + cam_frame_ + ")";
+    NODELET_WARN("no tf from IMU frame '%s' to camera frame '%s': using ~imu/T_cam_imu",
                  imu_frame.c_str(), cam_frame_.c_str());
     return imu_rot_resolved_ = true;
   }
@@ -386,10 +377,10 @@ void VoNodelet::onImu(const sensor_msgs::ImuConstPtr& msg) {
   if (!imu_pending_.empty()) {
     NODELET_INFO("IMU -> camera rotation from %s", imu_rot_source_.c_str());
     for (const auto& m : imu_pending_)
-      pipeline_->addImu(twv::imuFromMsg(*m, R_cam_imu_, opt_.imu_time_offset_s));
+      pipeline_->addImu(twv::imuFromMsg(*m));
     imu_pending_.clear();
   }
-  pipeline_->addImu(twv::imuFromMsg(*msg, R_cam_imu_, opt_.imu_time_offset_s));
+  pipeline_->addImu(twv::imuFromMsg(*msg));
 }
 
 bool VoNodelet::onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
@@ -413,6 +404,8 @@ void VoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
     stat.summary(DiagnosticStatus::WARN, "no image processed yet");
   } else if (imu_stale) {
     stat.summary(DiagnosticStatus::WARN, "use_imu is true but no IMU samples: visual only");
+  } else if (params_.general.use_imu && !last_imu_warning_.empty()) {
+    stat.summary(DiagnosticStatus::WARN, "IMU: " + last_imu_warning_);
   } else if (!tf_conflict_.empty()) {
     stat.summary(DiagnosticStatus::WARN, "tf not published: " + tf_conflict_);
   } else {
@@ -431,7 +424,8 @@ void VoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
            last_reset_reason_.empty() ? std::string("none") : last_reset_reason_);
   stat.add("last frame ms", last_total_ms_);
   stat.add("imu samples received", imu_received_);
-  stat.add("imu -> camera rotation", imu_rot_source_);
+  stat.add("imu -> camera extrinsic", imu_rot_source_);
+  stat.add("imu warning", last_imu_warning_.empty() ? std::string("none") : last_imu_warning_);
   stat.add("camera", have_cam_ ? sizeStr(cam_.width, cam_.height) + " frame " + cam_frame_
                                : std::string("none"));
   stat.add("mono16 shift (bits)", to_mono8_.mono16Shift());

@@ -268,7 +268,8 @@ int main(int argc, char** argv) {
                "stamp,edges_ms,tracking_ms,mapping_ms,imu_ms,wires_ms,total_ms,read_ms,edge_points,"
                "chains,wire_candidate_points,tracked_points,matched_points,edge_threshold,"
                "tracking_quality,state,scale,scale_source,scale_confidence,gravity_known,"
-               "imu_active,camera_height_m,alerts\n");
+               "imu_active,camera_height_m,alerts,rotation_prior,keyframe,scale_imu,scale_height,"
+               "ground_height_m,wires\n");
 
   Progress progress(!args.quiet, args.max_frames > 0
                                      ? std::min<int>(reader->framesExpected(), args.max_frames)
@@ -345,14 +346,17 @@ int main(int argc, char** argv) {
     std::fprintf(
         timing,
         "%.9f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%.4f,%.4f,%d,%.9g,%d,%.4f,%d,"
-        "%d,%s,%zu\n",
+        "%d,%s,%zu,%d,%d,%s,%s,%s,%zu\n",
         res.stamp, T.edges, T.tracking, T.mapping, T.imu, T.wires, T.total, read_ms,
         res.edge_points, res.chains, res.wire_candidate_points, res.tracked_points,
         res.matched_points, res.edge_threshold, res.tracking_quality, static_cast<int>(res.state),
         res.scale, static_cast<int>(res.scale_source), res.scale_confidence,
         res.gravity_known ? 1 : 0, res.imu_active ? 1 : 0,
         std::isfinite(res.camera_height_m) ? jnum(res.camera_height_m).c_str() : "",
-        res.alerts.size());
+        res.alerts.size(), res.rotation_prior ? 1 : 0, res.keyframe ? 1 : 0,
+        std::isfinite(res.scale_imu) ? jnum(res.scale_imu).c_str() : "",
+        std::isfinite(res.scale_height) ? jnum(res.scale_height).c_str() : "",
+        std::isfinite(res.ground_height_m) ? jnum(res.ground_height_m).c_str() : "", res.wires.size());
     st_edges.push_back(T.edges);
     st_tracking.push_back(T.tracking);
     st_mapping.push_back(T.mapping);

@@ -175,17 +175,15 @@ TEST(CameraInfo, BinningAndRoi) {
   EXPECT_DOUBLE_EQ(c.cy, (240 - 40) / 2.0);
 }
 
-TEST(Imu, RotatedIntoCameraAndShiftedInTime) {
+TEST(Imu, SampleKeepsImuFrameAndClock) {
   sensor_msgs::Imu m;
-  m.header.stamp = ros::Time(10, 0);
+  m.header.stamp = ros::Time(10, 250000000);
   m.angular_velocity.x = 1.0;
   m.linear_acceleration.z = 9.81;
-  const Eigen::Matrix3d R =
-      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  const ImuSample s = imuFromMsg(m, R, 0.25);
+  const ImuSample s = imuFromMsg(m);
   EXPECT_DOUBLE_EQ(s.t, 10.25);
-  EXPECT_TRUE(s.gyro.isApprox(R * Eigen::Vector3d(1, 0, 0)));
-  EXPECT_TRUE(s.accel.isApprox(R * Eigen::Vector3d(0, 0, 9.81)));
+  EXPECT_TRUE(s.gyro.isApprox(Eigen::Vector3d(1, 0, 0)));
+  EXPECT_TRUE(s.accel.isApprox(Eigen::Vector3d(0, 0, 9.81)));
 }
 
 Eigen::Isometry3d makePose(const Eigen::Vector3d& rotvec, const Eigen::Vector3d& t) {

@@ -56,11 +56,9 @@ bool cameraModelFromInfo(const sensor_msgs::CameraInfo& info, CameraModel* cam, 
 // Exact comparison (intrinsics and size), to detect a camera change mid-stream.
 bool sameCamera(const CameraModel& a, const CameraModel& b);
 
-// IMU message -> core sample, rotated into the camera optical frame with R_cam_imu
-// (gyro and specific force; the lever arm is neglected, it only matters for fast spins).
-// time_offset_s is added to the message stamp (t_cam = t_imu + offset).
-ImuSample imuFromMsg(const sensor_msgs::Imu& msg, const Eigen::Matrix3d& R_cam_imu,
-                     double time_offset_s);
+// IMU message -> core sample in the IMU frame on the IMU clock (the pipeline applies the
+// extrinsic imu/T_cam_imu or the one from tf, and imu/time_offset_s).
+ImuSample imuFromMsg(const sensor_msgs::Imu& msg);
 
 geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T);
 Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& p);

@@ -37,9 +37,7 @@ struct RosOptions {
   std::string odom_frame = "odom";
   bool publish_tf = true;
   int path_max_length = 2000;      // poses kept in ~path
-  double imu_time_offset_s = 0.0;  // s, t_cam = t_imu + offset
-  double imu_tf_timeout_s = 1.0;   // s (wall), wait this long for tf imu->camera, then R_cam_imu
-  Eigen::Matrix3d R_cam_imu = Eigen::Matrix3d::Identity();  // param R_cam_imu: 9 values, row-major
+  double imu_tf_timeout_s = 1.0;   // s (wall), wait this long for tf imu->camera, then imu/T_cam_imu
   int image_queue_size = 1;   // 1: frames are dropped (and counted) under CPU starvation
   int imu_queue_size = 400;   // 2 s at 200 Hz: IMU samples must not be lost
   int mono16_shift = -1;      // bits; -1 = automatic (see ImageToMono8)
@@ -69,6 +67,7 @@ class VoNodelet : public nodelet::Nodelet {
 
   RosOptions opt_;
   twv::PipelineParams params_;
+  std::string last_imu_warning_;  // of the last processed frame (pipeline's IMU fusion)
   std::unique_ptr<twv::Pipeline> pipeline_;
   twv::ImageToMono8 to_mono8_;
 
@@ -98,7 +97,6 @@ class VoNodelet : public nodelet::Nodelet {
   bool imu_rot_resolved_ = false;
   bool imu_wait_started_ = false;
   ros::WallTime imu_wait_start_;
-  Eigen::Matrix3d R_cam_imu_ = Eigen::Matrix3d::Identity();
   std::string imu_rot_source_ = "unresolved";
   std::deque<sensor_msgs::ImuConstPtr> imu_pending_;
   ros::WallTime last_imu_wall_;

@@ -164,11 +164,16 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
   if (m.params.general.use_imu && std::isfinite(t_ref)) {
     Eigen::Matrix3d R_ref_cur;
     if (m.fusion.rotationPrior(t_ref, stamp_s, &R_ref_cur)) {
-      // Information of the integrated rotation: bias uncertainty grows with the interval.
+      // Information of the integrated rotation (1/rad^2): the bias uncertainty grows
+      // linearly with the interval, white gyro noise with its square root (~200 Hz
+      // samples), plus a floor for camera-IMU sync and extrinsic errors. The visual
+      // residuals are normalised by their pixel sigma, so this weighs the gyro against
+      // the edges on the same footing: a well-initialised gyro dominates blurry frames.
       const double dt = std::abs(stamp_s - t_ref);
-      const double sigma_rad = 1e-3 + m.fusion.state().gyro_bias_sigma_radps * dt +
-                               m.params.imu.gyro_noise_radps * std::sqrt(dt * 0.005);
-      m.vo.setRotationPrior(R_ref_cur, 1.0 / (sigma_rad * sigma_rad));
+      const double b = m.fusion.state().gyro_bias_sigma_radps * dt;
+      const double n = m.params.imu.gyro_noise_radps;
+      const double var = b * b + n * n * dt * 0.005 + 3e-4 * 3e-4;
+      m.vo.setRotationPrior(R_ref_cur, 1.0 / var);
       out->rotation_prior = true;
     }
   }
@@ -192,7 +197,14 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
   out->imu_warning = m.imu_warning;
 
   // odom = R_odom_vis * scale * vis.
-  const double s = st.scale > 0.0 && std::isfinite(st.scale) ? st.scale : 1.0;
+  double s = st.scale > 0.0 && std::isfinite(st.scale) ? st.scale : 1.0;
+  if (st.scale_source != ScaleSource::kImu && !m.params.general.camera_height_scale) {
+    // Visual units on request (monocular evaluation): no camera-height scale.
+    s = 1.0;
+    out->scale = 1.0;
+    out->scale_source = ScaleSource::kNone;
+    out->scale_confidence = 0.0;
+  }
   const Eigen::Matrix3d& R_ov = st.R_odom_vis;
   Eigen::Isometry3d T_odom_cam = Eigen::Isometry3d::Identity();
   T_odom_cam.linear() = R_ov * T_vis_cam.linear();
@@ -215,7 +227,7 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
   win.T_odom_cam = T_odom_cam;
   win.gravity_known = st.gravity_known;
   win.inv_depth_scale = 1.0 / s;
-  win.metric_scale = st.scale_source != ScaleSource::kNone;
+  win.metric_scale = out->scale_source != ScaleSource::kNone;
   win.scale_confidence = st.scale_confidence;
   win.ground_z_m = st.ground_height_m;
   win.camera_height_m = m.params.general.camera_height_m;

@@ -95,26 +95,9 @@ void Tracker::select(const VoFrame& prev) {
 
 int Tracker::search(const VoFrame& cur, int level, const Eigen::Vector2d& u,
                     const Eigen::Vector2f& n, float grad_norm, int range_cells) const {
-  const float cell = static_cast<float>(1 << level);
-  const float ux = static_cast<float>(u.x()), uy = static_cast<float>(u.y());
-  const float ratio = static_cast<float>(params_.max_grad_ratio);
-  const float cmin = static_cast<float>(cos_max_angle_);
-  int last = -2;
-  // Outward from the warped position: the nearest compatible edge along the gradient.
-  for (int a = 0; a <= range_cells; ++a) {
-    for (int sgn = (a == 0 ? 1 : -1); sgn <= 1; sgn += 2) {
-      const float d = sgn * a * cell;
-      const int id = cur.index.at(level, ux + d * n.x(), uy + d * n.y());
-      if (id < 0 || id == last) continue;
-      last = id;
-      const Eigen::Vector2f& nn = cur.normal[id];
-      if (nn.dot(n) < cmin) continue;
-      const float gn = cur.edges.points[id].grad_norm;
-      if (gn > ratio * grad_norm || grad_norm > ratio * gn) continue;
-      return id;
-    }
-  }
-  return -1;
+  return searchAlongNormal(cur, level, static_cast<float>(u.x()), static_cast<float>(u.y()), n,
+                           grad_norm, range_cells, static_cast<float>(cos_max_angle_),
+                           static_cast<float>(params_.max_grad_ratio));
 }
 
 void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int level, int count,
@@ -130,6 +113,9 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int level
   const double sl2 = params_.localization_sigma_px * params_.localization_sigma_px;
   const int range_cells = std::max(0, static_cast<int>(std::ceil(range_px / (1 << level))));
   const double penalty_r = range_px + huber_px;
+  const double sl = params_.localization_sigma_px;
+  const double ke = huber_px / sl;  // Huber threshold on the normalised residual
+  const bool marginal = params_.marginal_depth_likelihood;
   Eigen::Matrix<double, 1, 6> J;
   for (int i = 0; i < count; ++i) {
     const Sel& s = sel_[i];
@@ -145,40 +131,54 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int level
     const int id = search(cur, level, u, s.n, s.grad_norm, range_cells);
     const Eigen::Vector2d nrm =
         (id >= 0 ? cur.normal[id] : s.n).cast<double>();  // residual direction
-    // Depth uncertainty moves the warped point by (du/drho) sigma along t's image flow.
-    // Evaluated with a fixed translation (start of the level), not the iterate: weights
-    // that shrink with the estimated t would reward spurious translation.
-    const double drdrho =
-        nrm.x() * (a00 * tw.x() + a02 * tw.z()) + nrm.y() * (a11 * tw.y() + a12 * tw.z());
-    const double w = 1.0 / (sl2 + drdrho * drdrho * s.sigma * s.sigma);
+    // Depth uncertainty moves the warped point by (du/drho) sigma = (gq . t) sigma along
+    // the residual direction. Marginalising the depth gives the residual variance
+    // s2 = sl2 + (gq . t)^2 sigma^2 and the cost huber(r / s) + log(s / sl): the log term
+    // keeps weights that shrink with t from rewarding spurious translation, so while depth
+    // is uncertain ambiguous image motion is explained by rotation.
+    const Eigen::Vector3d gq(nrm.x() * a00, nrm.y() * a11, nrm.x() * a02 + nrm.y() * a12);
+    const Eigen::Vector3d& tt = marginal ? t : tw;
+    const double d = gq.dot(tt);
+    const double sig2 = s.sigma * s.sigma;
+    const double s2 = sl2 + d * d * sig2;
     if (id < 0) {
-      e->cost += w * huberCost(penalty_r, huber_px);
+      e->cost += huberCost(penalty_r / sl, ke);
       continue;
     }
     ++e->matched;
     const Eigen::Vector2f& m = cur.edges.points[id].pos_undist_px;
     const double r = nrm.x() * (u.x() - m.x()) + nrm.y() * (u.y() - m.y());
-    const double ar = std::abs(r);
-    e->cost += w * huberCost(r, huber_px);
-    const double wh = ar <= huber_px ? 1.0 : huber_px / ar;
-    if (ar <= huber_px) {
+    const double sd = std::sqrt(s2);
+    const double en = r / sd;  // normalised residual
+    const double aen = std::abs(en);
+    e->cost += huberCost(en, ke) + 0.5 * std::log(s2 / sl2);
+    const double psi = aen <= ke ? en : (en > 0 ? ke : -ke);
+    const double wh = aen <= ke ? 1.0 : ke / aen;
+    if (std::abs(r) <= huber_px) {
       ++e->inliers;
       e->sq_inlier += r * r;
     }
-    e->chi2 += w * wh * r * r;
+    e->chi2 += wh * en * en;
     // J = n^T du/dq dq/dxi, dq/dxi = [rho I, -[q]x] for a left perturbation [v, w].
-    const Eigen::Vector3d gq(nrm.x() * a00, nrm.y() * a11, nrm.x() * a02 + nrm.y() * a12);
     J.head<3>() = s.rho * gq.transpose();
     J.tail<3>() = q.cross(gq).transpose();  // gq^T (-[q]x) = (q x gq)^T
-    const double ww = w * wh;
-    e->H.noalias() += ww * J.transpose() * J;
-    e->g.noalias() += ww * J.transpose() * r;
+    e->H.noalias() += (wh / s2) * J.transpose() * J;
+    e->g.noalias() += (psi / sd) * J.transpose();
+    if (marginal && sig2 > 0.0) {
+      // d s2 / d xi = 2 sigma^2 d (d d / d xi), d d / d xi = [gq, t x gq] (gq held fixed).
+      Eigen::Matrix<double, 1, 6> Js;
+      Js.head<3>() = gq.transpose();
+      Js.tail<3>() = t.cross(gq).transpose();
+      Js *= 2.0 * sig2 * d;
+      e->g.noalias() += (0.5 * (1.0 - psi * en) / s2) * Js.transpose();
+      e->H.noalias() += (0.5 / (s2 * s2)) * Js.transpose() * Js;
+    }
   }
 }
 
 bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& cam,
                     const Eigen::Isometry3d& T_guess, const RotationPrior* rot_prior,
-                    TrackingResult* out) {
+                    TrackingResult* out, double translation_prior_scale) {
   *out = TrackingResult();
   cam_ = cam;
   if (!prev.has_depth || prev.normal.size() != prev.edges.points.size() ||
@@ -201,6 +201,12 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
   if (use_prior) R_cur_prev_prior = rot_prior->R_prev_cur.transpose();
 
   Eigen::Isometry3d T = T_guess;
+  const Eigen::Vector3d t_guess = T_guess.translation();
+  double w_t = 0.0;  // information of the translation prior, 1/unit^2
+  if (params_.translation_prior_sigma_rel > 0.0 && median_rho_ > 0.0 && translation_prior_scale > 0.0) {
+    const double sig = params_.translation_prior_sigma_rel * translation_prior_scale / median_rho_;
+    w_t = 1.0 / (sig * sig);
+  }
   const int top = std::min(params_.pyramid_levels, cur.index.levels()) - 1;
   Eval e, en;
   for (int level = std::max(0, top); level >= 0; --level) {
@@ -211,6 +217,16 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
     const double huber = params_.huber_px * cell;
     const int iters = fine ? params_.fine_iterations : params_.coarse_iterations;
     auto addPrior = [&](const Eigen::Isometry3d& Tx, Eval* ev) {
+      if (w_t > 0.0) {
+        const Eigen::Vector3d t = Tx.translation();
+        const Eigen::Vector3d r = t - t_guess;
+        Eigen::Matrix<double, 3, 6> J;  // d t / d [v, w] for a left perturbation
+        J.leftCols<3>().setIdentity();
+        J.rightCols<3>() = -skew(t);
+        ev->cost += 0.5 * w_t * r.squaredNorm();
+        ev->H.noalias() += w_t * J.transpose() * J;
+        ev->g.noalias() += w_t * J.transpose() * r;
+      }
       if (!use_prior) return;
       const Eigen::Vector3d r = logSO3(Tx.linear() * R_cur_prev_prior.transpose());
       ev->cost += 0.5 * rot_prior->weight * r.squaredNorm();

@@ -16,6 +16,7 @@ struct GeneralParams {
   double max_time_gap_s = 1.0;       // s, a larger forward jump between frames resets
   double camera_height_m = 1.3;      // m, nominal camera height above ground (scale fallback)
   double camera_height_sigma_m = 0.1;  // m, how well that height is known (person, posture)
+  bool camera_height_scale = true;   // without IMU scale, fix the scale from the ground plane
   double no_imu_warning_s = 1.0;     // s of frames without IMU data (use_imu on) before warning
 
   template <class V>
@@ -24,6 +25,7 @@ struct GeneralParams {
     v("max_time_gap_s", max_time_gap_s, "s, a forward time jump larger than this resets tracking");
     v("camera_height_m", camera_height_m, "m, nominal camera height above the ground (scale fallback without IMU)");
     v("camera_height_sigma_m", camera_height_sigma_m, "m, uncertainty of camera_height_m (person, posture)");
+    v("camera_height_scale", camera_height_scale, "without an IMU scale, take the metric scale from the ground plane and camera_height_m (false: visual units)");
     v("no_imu_warning_s", no_imu_warning_s, "s of frames without IMU samples (use_imu true) before a warning");
   }
 };

@@ -35,6 +35,8 @@ struct TrackingParams {
   double max_rotation_rad = 0.6;     // rad, larger estimated inter-frame rotation -> lost
   double max_translation_rel = 0.6;  // |t| x median inverse depth above this -> lost (diverged)
   double image_margin_px = 2.0;      // px, warped points closer to the border are not matched
+  bool marginal_depth_likelihood = false;  // residual variance from depth sigma at the current estimate (+ log term)
+  double translation_prior_sigma_rel = 0.0;  // sigma of the translation around the guess, x median depth (0 = off)
 
   template <class V>
   void visit(V& v) {
@@ -55,6 +57,8 @@ struct TrackingParams {
     v("max_rotation_rad", max_rotation_rad, "rad, estimated inter-frame rotation above this -> lost (diverged)");
     v("max_translation_rel", max_translation_rel, "translation x median inverse depth above this -> lost (diverged)");
     v("image_margin_px", image_margin_px, "px, warped points closer than this to the image border are not matched");
+    v("marginal_depth_likelihood", marginal_depth_likelihood, "weight residuals by the depth uncertainty at the current motion estimate with the Gaussian log-normaliser (rotation-dominant while depth is unconverged); false = weights fixed at the initial guess");
+    v("translation_prior_sigma_rel", translation_prior_sigma_rel, "sigma of the translation prior around the initial guess, relative to the median depth (0 = off); keeps ambiguous lateral motion from being explained by translation while depth is unconverged");
   }
 };
 
@@ -85,9 +89,11 @@ class Tracker {
   // prev must have depth (has_depth); cam gives the ideal pinhole intrinsics (fx fy cx cy)
   // of both frames. T_guess: initial T_cur_prev (e.g. constant velocity). rot_prior may be
   // null. Fills *out; returns out->ok.
+  // translation_prior_scale multiplies the translation-prior sigma (e.g. grows with the
+  // time since prev when frames were dropped).
   bool track(const VoFrame& prev, const VoFrame& cur, const CameraModel& cam,
              const Eigen::Isometry3d& T_guess, const RotationPrior* rot_prior,
-             TrackingResult* out);
+             TrackingResult* out, double translation_prior_scale = 1.0);
 
   const TrackingParams& params() const { return params_; }
 

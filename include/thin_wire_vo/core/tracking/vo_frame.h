@@ -40,7 +40,11 @@ class EdgeIndex {
     for (int i = 0; i < static_cast<int>(points.size()); ++i) {
       const EdgePoint& p = points[i];
       if (p.filtered) continue;
-      const float x = p.pos_undist_px.x(), y = p.pos_undist_px.y();
+      // Pixel centres are at integer coordinates: a point belongs to the pixel whose
+      // centre is nearest (cell of pixel i = [i - 0.5, i + 0.5)), so that the points of a
+      // thinned edge (one per pixel, sub-pixel offsets up to +-0.5 px around the centre)
+      // land in distinct, 8-connected cells.
+      const float x = p.pos_undist_px.x() + 0.5f, y = p.pos_undist_px.y() + 0.5f;
       if (!(x >= 0.f && y >= 0.f && x < width_ && y < height_)) continue;
       const int ix = static_cast<int>(x), iy = static_cast<int>(y);
       for (int l = 0; l < levels_; ++l) {
@@ -56,8 +60,11 @@ class EdgeIndex {
     }
   }
 
-  // Point id in the cell containing ideal pixel (x, y) at `level`, -1 if none / outside.
+  // Point id in the cell containing ideal pixel (x, y) at `level`, -1 if none / outside
+  // (level 0: the pixel whose centre is nearest to (x, y)).
   int at(int level, float x_px, float y_px) const {
+    x_px += 0.5f;  // nearest pixel centre (see build)
+    y_px += 0.5f;
     if (!(x_px >= 0.f && y_px >= 0.f)) return -1;
     const int ix = static_cast<int>(x_px) >> level, iy = static_cast<int>(y_px) >> level;
     if (ix >= lw_[level] || iy >= lh_[level]) return -1;
@@ -113,5 +120,29 @@ struct VoFrame {
   }
   void buildIndex(int levels) { index.build(edges.points, edges.width, edges.height, levels); }
 };
+
+// Nearest compatible edge of `f` from ideal pixel (x, y) along the unit direction n, at
+// pyramid `level`, within range_cells cells either side, searching outward. Compatible:
+// gradient directions within acos(cos_min) and gradient norms within a factor `ratio`.
+// Returns the point id or -1.
+inline int searchAlongNormal(const VoFrame& f, int level, float x, float y,
+                             const Eigen::Vector2f& n, float grad_norm, int range_cells,
+                             float cos_min, float ratio) {
+  const float cell = static_cast<float>(1 << level);
+  int last = -2;
+  for (int a = 0; a <= range_cells; ++a) {
+    for (int sgn = (a == 0 ? 1 : -1); sgn <= 1; sgn += 2) {
+      const float d = sgn * a * cell;
+      const int id = f.index.at(level, x + d * n.x(), y + d * n.y());
+      if (id < 0 || id == last) continue;
+      last = id;
+      if (f.normal[id].dot(n) < cos_min) continue;
+      const float gn = f.edges.points[id].grad_norm;
+      if (gn > ratio * grad_norm || grad_norm > ratio * gn) continue;
+      return id;
+    }
+  }
+  return -1;
+}
 
 }  // namespace twv

@@ -1,0 +1,279 @@
+// Pipeline on rendered images through the real edge detector: tracking a walk, timestamp
+// hygiene, dropped and black frames, the scale hook and parameter reflection.
+#include "thin_wire_vo/core/pipeline/pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <vector>
+
+#include "render_scene.h"
+#include "thin_wire_vo/config/config.h"
+
+namespace twv {
+namespace {
+
+using test::Corridor;
+using test::render;
+using test::smallCamera;
+using test::walkPose;
+
+constexpr double kDt = 1.0 / 30.0;
+
+// The VO alone, in visual units: no IMU, no camera-height scale.
+PipelineParams voOnly() {
+  PipelineParams p;
+  p.general.use_imu = false;
+  p.general.camera_height_scale = false;
+  return p;
+}
+
+struct Runner {
+  Corridor scene;
+  CameraModel cam = smallCamera();
+  Pipeline pipe{voOnly()};
+  std::vector<FrameResult> results;
+  std::vector<Eigen::Isometry3d> truth;
+  Runner() {
+    std::string err;
+    EXPECT_TRUE(pipe.setCamera(cam, &err)) << err;
+  }
+  FrameStatus frame(int k, double stamp, bool black = false) {
+    const Eigen::Isometry3d T = walkPose(k * kDt);
+    cv::Mat img = black ? cv::Mat(cam.height, cam.width, CV_8UC1, cv::Scalar(0))
+                        : render(scene, cam, T, 100 + k);
+    FrameResult r;
+    const FrameStatus st = pipe.processFrame(stamp, img, &r);
+    if (st == FrameStatus::kProcessed) {
+      results.push_back(r);
+      truth.push_back(T);
+    }
+    return st;
+  }
+};
+
+// RMS position error after the best scale (both trajectories start at the origin with
+// the same orientation), relative to the path length.
+double scaledErrorPercent(const std::vector<FrameResult>& r, const std::vector<Eigen::Isometry3d>& t,
+                          size_t from = 0) {
+  double num = 0, den = 0, len = 0;
+  for (size_t i = from; i < r.size(); ++i) {
+    const Eigen::Vector3d pe = r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation();
+    const Eigen::Vector3d pt = t[i].translation() - t[from].translation();
+    num += pt.dot(pe);
+    den += pe.squaredNorm();
+    if (i > from) len += (t[i].translation() - t[i - 1].translation()).norm();
+  }
+  const double s = den > 0 ? num / den : 0.0;
+  double e2 = 0;
+  for (size_t i = from; i < r.size(); ++i) {
+    const Eigen::Vector3d pe = r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation();
+    const Eigen::Vector3d pt = t[i].translation() - t[from].translation();
+    e2 += (s * pe - pt).squaredNorm();
+  }
+  return 100.0 * std::sqrt(e2 / (r.size() - from)) / len;
+}
+
+TEST(Pipeline, TracksRenderedWalk) {
+  Runner run;
+  const int n = 75;
+  for (int k = 0; k < n; ++k) ASSERT_EQ(run.frame(k, 10.0 + k * kDt), FrameStatus::kProcessed);
+  EXPECT_EQ(run.results[0].state, TrackState::kInit);
+  int tracked = 0;
+  double max_rot_err_deg = 0;
+  for (int k = 1; k < n; ++k) {
+    tracked += run.results[k].state == TrackState::kTracking;
+    const Eigen::Matrix3d dR = run.results[k].T_odom_cam.linear() * run.truth[k].linear().transpose();
+    max_rot_err_deg = std::max(max_rot_err_deg, Eigen::AngleAxisd(dR).angle() * 180 / M_PI);
+    if (getenv("TWV_DEBUG")) {
+      const FrameResult& r = run.results[k];
+      const Eigen::Isometry3d dT = run.results[k - 1].T_odom_cam.inverse() * r.T_odom_cam;
+      const Eigen::Isometry3d dG = run.truth[k - 1].inverse() * run.truth[k];
+      printf("k=%d st=%d rot_err %.3f rel_rot_err %.4f t_est %s t_true %s q %.2f inl %d/%d rms %.2f map %d upd %d rho %.3f\n", k,
+             int(r.state), Eigen::AngleAxisd(dR).angle() * 180 / M_PI,
+             Eigen::AngleAxisd(dT.linear() * dG.linear().transpose()).angle() * 180 / M_PI,
+             ::testing::PrintToString(dT.translation().transpose()).c_str(),
+             ::testing::PrintToString(dG.translation().transpose()).c_str(), r.tracking_quality,
+             r.matched_points, r.tracked_points, r.tracking_rms_px, r.map_matched_points, r.depth_updates, r.median_inv_depth);
+    }
+  }
+  const double err = scaledErrorPercent(run.results, run.truth);
+  const FrameResult& last = run.results.back();
+  if (getenv("TWV_DEBUG")) {
+    // Depth accuracy of the last map vs the ray-cast truth.
+    const Eigen::Isometry3d& T = run.truth.back();
+    std::vector<double> ratio;
+    for (const EdgePoint& p : run.pipe.edges().points) {
+      if (!std::isfinite(p.inv_depth) || p.matches < 3) continue;
+      const Eigen::Vector3d d = T.linear() * Eigen::Vector3d((p.pos_undist_px.x() - run.cam.cx) / run.cam.fx,
+                                                            (p.pos_undist_px.y() - run.cam.cy) / run.cam.fy, 1.0);
+      const double z = run.scene.hit(T.translation(), d);
+      ratio.push_back(p.inv_depth * z);
+      if (ratio.size() % 40 == 0) printf("pt %.1f %.1f m=%d rho %.3f sig %.3f true %.3f\n", p.pos_px.x(), p.pos_px.y(), p.matches, p.inv_depth, p.inv_depth_sigma, 1/z);
+    }
+    std::sort(ratio.begin(), ratio.end());
+    if (!ratio.empty()) printf("rho*z: n %zu p10 %.3f p50 %.3f p90 %.3f\n", ratio.size(), ratio[ratio.size()/10], ratio[ratio.size()/2], ratio[ratio.size()*9/10]);
+  }
+  printf("tracked %d/%d, position error %.2f %% of path, max rotation error %.3f deg, quality %.2f, "
+         "edges %d, inliers %d, map matches %d, ms edges %.2f tracking %.2f mapping %.2f\n",
+         tracked, n - 1, err, max_rot_err_deg, last.tracking_quality, last.edge_points,
+         last.matched_points, last.map_matched_points, last.times.edges, last.times.tracking,
+         last.times.mapping);
+  EXPECT_EQ(tracked, n - 1);
+  EXPECT_LT(err, 2.0);
+  EXPECT_LT(max_rot_err_deg, 0.5);
+  EXPECT_GT(last.tracking_quality, 0.4);
+  EXPECT_TRUE(last.T_odom_cam.matrix().allFinite());
+  // Velocity along the walking direction (+z) is positive once tracking runs.
+  EXPECT_GT(last.v_odom_mps.z(), 0.0);
+  EXPECT_TRUE(last.pose_cov.allFinite());
+  EXPECT_GT(last.pose_cov(2, 2), 0.0);
+}
+
+TEST(Pipeline, DuplicateStampsSkipped) {
+  Runner run;
+  EXPECT_EQ(run.frame(0, 1.0), FrameStatus::kProcessed);
+  EXPECT_EQ(run.frame(1, 1.0), FrameStatus::kSkippedDuplicate);
+  EXPECT_EQ(run.frame(1, 1.0 + kDt), FrameStatus::kProcessed);
+  EXPECT_EQ(run.results.back().state, TrackState::kTracking);
+  EXPECT_TRUE(run.results.back().reset_reason.empty());
+}
+
+TEST(Pipeline, BackwardsAndJumpingStampsReset) {
+  Runner run;
+  for (int k = 0; k < 10; ++k) run.frame(k, 5.0 + k * kDt);
+  ASSERT_EQ(run.results.back().state, TrackState::kTracking);
+  const Eigen::Vector3d p_before = run.results.back().T_odom_cam.translation();
+  // Backwards.
+  run.frame(10, 4.0);
+  EXPECT_NE(run.results.back().reset_reason.find("backwards"), std::string::npos);
+  EXPECT_EQ(run.results.back().state, TrackState::kInit);
+  // The pose does not jump on a reset.
+  EXPECT_LT((run.results.back().T_odom_cam.translation() - p_before).norm(), 1e-9);
+  run.frame(11, 4.0 + kDt);
+  EXPECT_EQ(run.results.back().state, TrackState::kTracking);
+  EXPECT_TRUE(run.results.back().reset_reason.empty());
+  // Jump forward by more than max_time_gap_s.
+  run.frame(12, 4.0 + kDt + 2.5);
+  EXPECT_NE(run.results.back().reset_reason.find("jumped"), std::string::npos);
+  EXPECT_EQ(run.results.back().state, TrackState::kInit);
+  run.frame(13, 4.0 + 2 * kDt + 2.5);
+  EXPECT_EQ(run.results.back().state, TrackState::kTracking);
+}
+
+TEST(Pipeline, FiveDroppedFramesStillTracking) {
+  Runner run;
+  for (int k = 0; k < 30; ++k) run.frame(k, k * kDt);
+  for (int k = 36; k < 50; ++k) run.frame(k, k * kDt);  // frames 30..35 never arrive
+  // The frame after the gap: tracked, or at least tracking again within 10 frames.
+  int first_tracked = -1;
+  for (int i = 30; i < static_cast<int>(run.results.size()); ++i)
+    if (run.results[i].state == TrackState::kTracking) {
+      first_tracked = i - 30;
+      break;
+    }
+  printf("first tracked frame after the gap: +%d\n", first_tracked);
+  ASSERT_GE(first_tracked, 0);
+  EXPECT_LT(first_tracked, 10);
+  for (size_t i = 30 + first_tracked; i < run.results.size(); ++i)
+    EXPECT_EQ(run.results[i].state, TrackState::kTracking) << i;
+  EXPECT_LT(scaledErrorPercent(run.results, run.truth), 3.0);
+}
+
+TEST(Pipeline, BlackFramesThenTextureRecovers) {
+  Runner run;
+  int k = 0;
+  for (; k < 20; ++k) run.frame(k, k * kDt);
+  for (int b = 0; b < 20; ++b, ++k) {
+    ASSERT_EQ(run.frame(k, k * kDt, /*black=*/true), FrameStatus::kProcessed);
+    EXPECT_EQ(run.results.back().edge_points, 0);
+    EXPECT_EQ(run.results.back().state, TrackState::kLost);
+    EXPECT_TRUE(run.results.back().T_odom_cam.matrix().allFinite());
+  }
+  int recovered = -1;
+  for (int i = 0; i < 20; ++i, ++k) {
+    run.frame(k, k * kDt);
+    if (recovered < 0 && run.results.back().state == TrackState::kTracking) recovered = i;
+  }
+  printf("tracking again %d frames after the texture came back\n", recovered);
+  ASSERT_GE(recovered, 0);
+  EXPECT_LE(recovered, 3);
+  EXPECT_EQ(run.results.back().state, TrackState::kTracking);
+}
+
+TEST(Pipeline, StaticCameraDoesNotDrift) {
+  Runner run;
+  for (int k = 0; k < 40; ++k) {
+    cv::Mat img = render(run.scene, run.cam, Eigen::Isometry3d::Identity(), 500 + k);
+    FrameResult r;
+    ASSERT_EQ(run.pipe.processFrame(k * kDt, img, &r), FrameStatus::kProcessed);
+    run.results.push_back(r);
+  }
+  const FrameResult& last = run.results.back();
+  EXPECT_EQ(last.state, TrackState::kTracking);
+  const double rot_deg = Eigen::AngleAxisd(last.T_odom_cam.linear()).angle() * 180 / M_PI;
+  // Translation relative to the scene depth (the map's median inverse depth).
+  const double trans_rel = last.T_odom_cam.translation().norm() * last.median_inv_depth;
+  printf("static: rotation drift %.4f deg, translation drift %.5f x depth\n", rot_deg, trans_rel);
+  EXPECT_LT(rot_deg, 0.05);
+  EXPECT_LT(trans_rel, 0.005);
+}
+
+TEST(Pipeline, RescaleHookScalesTrajectoryAndDepth) {
+  Runner run;
+  for (int k = 0; k < 20; ++k) run.frame(k, k * kDt);
+  const FrameResult before = run.results.back();
+  ASSERT_EQ(before.state, TrackState::kTracking);
+  double rho_before = 0;
+  int n = 0;
+  for (const EdgePoint& p : run.pipe.edges().points)
+    if (std::isfinite(p.inv_depth)) rho_before += p.inv_depth, ++n;
+  run.pipe.rescale(2.0);
+  double rho_after = 0;
+  for (const EdgePoint& p : run.pipe.edges().points)
+    if (std::isfinite(p.inv_depth)) rho_after += p.inv_depth;
+  EXPECT_NEAR(rho_after, 0.5 * rho_before, 1e-3 * rho_before);
+  for (int k = 20; k < 30; ++k) run.frame(k, k * kDt);
+  const FrameResult after = run.results.back();
+  ASSERT_EQ(after.state, TrackState::kTracking);
+  // Motion after the rescale continues at twice the scale.
+  const double d_before = (before.T_odom_cam.translation() - run.results[9].T_odom_cam.translation()).norm();
+  const double d_after = (after.T_odom_cam.translation() - 2.0 * before.T_odom_cam.translation()).norm();
+  const double t_before = (run.truth[19].translation() - run.truth[9].translation()).norm();
+  const double t_after = (run.truth[29].translation() - run.truth[19].translation()).norm();
+  EXPECT_NEAR((d_after / t_after) / (d_before / t_before), 2.0, 0.3);
+}
+
+TEST(Pipeline, ParametersReflectTrackingAndMapping) {
+  PipelineParams p;
+  const std::vector<std::string> names = paramNames(p);
+  auto has = [&](const std::string& n) {
+    return std::find(names.begin(), names.end(), n) != names.end();
+  };
+  EXPECT_TRUE(has("tracking/max_points"));
+  EXPECT_TRUE(has("tracking/search_range_px"));
+  EXPECT_TRUE(has("mapping/init_inv_depth"));
+  EXPECT_TRUE(has("mapping/gate_sigmas"));
+  EXPECT_TRUE(has("vo/recover_window_s"));
+  std::string err;
+  EXPECT_TRUE(loadParamsYamlString("tracking:\n  max_points: 800\nmapping:\n  regularize: false\n", &p, &err)) << err;
+  EXPECT_EQ(p.tracking.max_points, 800);
+  EXPECT_FALSE(p.mapping.regularize);
+}
+
+TEST(Pipeline, BadInputIsSkipped) {
+  Runner run;
+  FrameResult r;
+  EXPECT_EQ(run.pipe.processFrame(1.0, cv::Mat(), &r), FrameStatus::kSkippedBadImage);
+  EXPECT_EQ(run.pipe.processFrame(1.0, cv::Mat(10, 10, CV_8UC1, cv::Scalar(0)), &r),
+            FrameStatus::kSkippedBadImage);
+  EXPECT_EQ(run.pipe.processFrame(NAN, cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)), &r),
+            FrameStatus::kSkippedBadImage);
+  Pipeline nocam{PipelineParams()};
+  EXPECT_EQ(nocam.processFrame(1.0, cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)), &r),
+            FrameStatus::kSkippedNoCamera);
+}
+
+}  // namespace
+}  // namespace twv
