@@ -12,6 +12,7 @@ constexpr double kHuberK = 1.5;  // Huber threshold, in robust-scale units
 constexpr int kIrlsIterations = 6;
 constexpr double kRidge = 1e-6;         // relative Tikhonov weight toward a fronto-parallel plane
 constexpr double kMinSagExtentM = 1.0;  // m, below this extent a sag cannot be told from noise
+constexpr size_t kMaxRays = 320;        // rays used per triangulation
 constexpr double kRidgePriorPx = 3.0;   // px, prior sigma of a ridge's edge offset (half width)
 
 double medianOf(std::vector<double>* v) {
@@ -109,7 +110,13 @@ bool fitPlaneInverseDepth(const std::vector<DepthSample>& samples, const Eigen::
     if (!solve(h)) return false;
     scale = residuals();
     const double k = kHuberK * std::max(1.0, scale);
-    for (int i = 0; i < n; ++i) h[i] = absr[i] <= k ? 1.0 : k / absr[i];
+    double change = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double hi = absr[i] <= k ? 1.0 : k / absr[i];
+      change = std::max(change, std::abs(hi - h[i]));
+      h[i] = hi;
+    }
+    if (change < 1e-3) break;  // weights settled
   }
   // Hard rejection, then the final least squares on the inliers.
   const double thr = outlier_sigma * std::max(1.0, scale);
@@ -272,6 +279,12 @@ bool triangulateWireCurve(const std::vector<const RayBundle*>& views, const Wire
   int nviews = 0;
   int ridge_pos = 0, ridge_neg = 0;  // rays whose gradient points up / down (model frame)
   Eigen::Vector3d cmin = Eigen::Vector3d::Constant(1e300), cmax = -cmin;
+  // At most ~kMaxRays rays (evenly strided within every view: the views' geometry, not
+  // the ray count, carries the parallax).
+  size_t total = 0;
+  for (const RayBundle* v : views)
+    if (v) total += v->dirs_odom.size();
+  const size_t stride = std::max<size_t>(1, (total + kMaxRays - 1) / kMaxRays);
   for (const RayBundle* v : views) {
     if (!v || v->dirs_odom.empty()) continue;
     ++nviews;
@@ -279,7 +292,7 @@ bool triangulateWireCurve(const std::vector<const RayBundle*>& views, const Wire
     cmin = cmin.cwiseMin(c);
     cmax = cmax.cwiseMax(c);
     const bool has_ridge = v->ridge_odom.size() == v->dirs_odom.size();
-    for (size_t i = 0; i < v->dirs_odom.size(); ++i) {
+    for (size_t i = 0; i < v->dirs_odom.size(); i += stride) {
       C.push_back(c);
       D.push_back(Rt * v->dirs_odom[i]);
       O.push_back(has_ridge ? Eigen::Vector3d(Rt * v->ridge_odom[i]) : Eigen::Vector3d::Zero());
@@ -346,23 +359,20 @@ bool triangulateWireCurve(const std::vector<const RayBundle*>& views, const Wire
       b += w * zz[i] * f;
     }
     order = smax - smin >= kMinSagExtentM ? 2 : 1;
-    // Unknowns used: c0, c1, (c2), (kappa); the others are pinned at 0.
-    int idx[4], m = 0;
-    idx[m++] = 0;
-    idx[m++] = 1;
-    if (order == 2) idx[m++] = 2;
-    if (fit_kappa) idx[m++] = 3;
+    // Unknowns c0, c1, (c2), (kappa); unused ones are pinned at 0.
     N(3, 3) += 1.0 / (kRidgePriorPx * kRidgePriorPx);
-    Eigen::MatrixXd Ns(m, m);
-    Eigen::VectorXd bs(m);
-    for (int r = 0; r < m; ++r) {
-      bs(r) = b(idx[r]);
-      for (int c = 0; c < m; ++c) Ns(r, c) = N(idx[r], idx[c]);
+    const double reg = 1e-12 * N.trace();
+    for (int j = 0; j < 4; ++j) {
+      if ((j == 2 && order != 2) || (j == 3 && !fit_kappa)) {
+        N.row(j).setZero();
+        N.col(j).setZero();
+        N(j, j) = 1.0;
+        b(j) = 0.0;
+      } else {
+        N(j, j) += reg;
+      }
     }
-    Ns += 1e-12 * Ns.trace() * Eigen::MatrixXd::Identity(m, m);
-    const Eigen::VectorXd xs = Ns.ldlt().solve(bs);
-    coef.setZero();
-    for (int r = 0; r < m; ++r) coef(idx[r]) = xs(r);
+    coef = N.ldlt().solve(b);
     e->resize(n + 3);
     for (int i = 0; i < n; ++i) {
       const double r =
@@ -378,67 +388,65 @@ bool triangulateWireCurve(const std::vector<const RayBundle*>& views, const Wire
     return e->squaredNorm();
   };
 
+  // One evaluation: cut at (phi, d), linear fit, residual vector; returns the cost. The
+  // cut buffers (ss, zz, aa, valid, sw) then describe (phi, d).
+  auto eval = [&](double ph, double dd, Eigen::VectorXd* ev) {
+    cut(ph, dd, false);
+    return residuals(ph, dd, ev);
+  };
   double phi = phi_start, d = d_start;
-  Eigen::VectorXd e, e1, e2;
+  Eigen::VectorXd e, e1, e2, et;
   Eigen::Matrix<double, Eigen::Dynamic, 2> J(n + 3, 2);
+  auto jacobian = [&]() {  // forward differences about (phi, d), e at (phi, d)
+    const double hp = 1e-4, hd = 1e-3 * std::max(1.0, std::abs(d));
+    eval(phi + hp, d, &e1);
+    eval(phi, d + hd, &e2);
+    J.col(0) = (e1 - e) / hp;
+    J.col(1) = (e2 - e) / hd;
+  };
   double mu = 1e-6;
+  double cost0 = eval(phi, d, &e);
   for (int it = 0; it < 8; ++it) {
-    cut(phi, d, true);
-    if (it >= 2) {  // Huber weights once the solution is close
-      residuals(phi, d, &e);
+    if (it >= 1) {  // Huber weights once the solution is close (e is at (phi, d))
       for (int i = 0; i < n; ++i) {
         const double a = std::abs(e(i)) / std::sqrt(h[i]);
         h[i] = a <= 2.0 ? 1.0 : 2.0 / a;
       }
+      cost0 = eval(phi, d, &e);
     }
-    const double hp = 1e-4, hd = 1e-3 * std::max(1.0, std::abs(d));
-    cut(phi + hp, d, false);
-    residuals(phi + hp, d, &e1);
-    cut(phi, d + hd, false);
-    residuals(phi, d + hd, &e2);
-    cut(phi, d, false);
-    const double cost0 = residuals(phi, d, &e);
-    J.col(0) = (e1 - e) / hp;
-    J.col(1) = (e2 - e) / hd;
+    jacobian();
     const Eigen::Matrix2d H = J.transpose() * J;
     const Eigen::Vector2d g = J.transpose() * e;
-    bool improved = false;
+    bool improved = false, converged = false;
     for (int tries = 0; tries < 5 && !improved; ++tries) {
       const Eigen::Vector2d step = -(H + mu * H.diagonal().asDiagonal().toDenseMatrix() +
                                      1e-12 * Eigen::Matrix2d::Identity())
                                         .ldlt()
                                         .solve(g);
       if (!step.allFinite()) return false;
-      cut(phi + step(0), d + step(1), false);
-      Eigen::VectorXd et;
-      const double c1 = residuals(phi + step(0), d + step(1), &et);
+      const double c1 = eval(phi + step(0), d + step(1), &et);
       if (c1 <= cost0) {
         phi += step(0);
         d += step(1);
+        e.swap(et);
+        cost0 = c1;
         mu = std::max(1e-9, mu * 0.3);
         improved = true;
-        if (step.cwiseAbs().maxCoeff() < 1e-6) it = 100;  // converged
+        // Converged (well below any sigma: 0.01 mrad, 1 mm) once Huber weights are on.
+        converged = it >= 1 && std::abs(step(0)) < 1e-5 && std::abs(step(1)) < 1e-3;
       } else {
         mu *= 10.0;
       }
     }
-    if (!improved) break;
+    if (!improved || converged) break;
   }
   // Final state, covariance of (phi, d).
-  cut(phi, d, true);
-  const double cost = residuals(phi, d, &e);
+  const double cost = eval(phi, d, &e);
   int nv = 0;
   for (int i = 0; i < n; ++i) nv += valid[i];
   if (nv < 10) return false;
-  const double hp = 1e-4, hd = 1e-3 * std::max(1.0, std::abs(d));
-  cut(phi + hp, d, false);
-  residuals(phi + hp, d, &e1);
-  cut(phi, d + hd, false);
-  residuals(phi, d + hd, &e2);
-  cut(phi, d, false);
-  residuals(phi, d, &e);
-  J.col(0) = (e1 - e) / hp;
-  J.col(1) = (e2 - e) / hd;
+  jacobian();
+  eval(phi, d, &e);  // buffers back at the solution (extent below)
   const Eigen::Matrix2d H = J.transpose() * J;
   if (!(std::abs(H.determinant()) > 0.0)) return false;
   const double chi2 = (cost - e(n) * e(n) - e(n + 1) * e(n + 1) - e(n + 2) * e(n + 2)) /

@@ -12,12 +12,12 @@
 namespace twv {
 namespace {
 
-constexpr int kObsSamples = 24;     // curve samples an observation leaves in its track
+constexpr int kObsSamples = 12;     // curve samples an observation leaves in its track
 constexpr int kGateSamples = 9;     // curve samples used by the merge/association gates
 constexpr int kOutputSamples = 32;  // polyline of a reported wire
 constexpr size_t kMaxTracks = 64;
-constexpr size_t kMaxFitSamples = 120;     // depth samples per plane fit (strided beyond)
-constexpr size_t kMaxCurvePoints = 120;    // back-projected points per curve fit
+constexpr size_t kMaxFitSamples = 64;      // depth samples per plane fit (strided beyond)
+constexpr size_t kMaxCurvePoints = 64;     // back-projected points per curve fit
 constexpr size_t kMaxIsolationScans = 48;  // scan lines across a fragment
 constexpr size_t kRaysPerView = 16;        // rays a chain contributes to a view (triangulation)
 constexpr size_t kGatePoints = 16;         // image points of a chain tested by the image gate
@@ -37,7 +37,7 @@ constexpr double kTentativeMaxChi2 = 9.0;       // normalised ray cost of an acc
 constexpr double kTentativeMaxSigmaRel =
     0.1;  // plane-offset sigma / range of an accepted triangulation
 constexpr int kMaxAttemptsPerFrame = 3;
-constexpr double kRetriangulateM = 0.08;  // m of camera travel between track triangulations
+constexpr double kRetriangulateM = 0.12;  // m of camera travel between track triangulations
 
 // A group of candidate chains believed to be one wire, fitted in 3D.
 struct Fragment {
@@ -46,13 +46,13 @@ struct Fragment {
   std::vector<int> sample_points;    // point id of each sample
   PlaneDepthFit plane;
   WireCurve curve;
-  std::vector<Eigen::Vector3d> pts_odom;  // back-projected chain points (fitted depth)
-  std::vector<int> pts_point;             // their point ids
-  double range_m = 0.0;                   // median depth, m
-  double rel_sigma = 0.0;                 // relative depth sigma of the fit at the median point
-  int behind = 0, same = 0;  // isolation evidence (background edges behind / on the same surface)
-  bool has_depth = false;    // false: a chain seen in the image only (no usable depth fit)
-  RayBundle rays;            // its view: camera centre + rays (triangulation)
+  std::vector<int> pts_point;  // ids of the chain points on the fitted plane (outliers dropped)
+  double range_m = 0.0;        // median depth, m
+  double rel_sigma = 0.0;      // relative depth sigma of the fit at the median point
+  int behind = 0, same = 0;    // isolation evidence (background edges behind / on the same surface)
+  bool has_depth = false;      // false: a chain seen in the image only (no usable depth fit)
+  bool ground = false;         // its depth fit puts it entirely near the ground (kerb, rail, paint)
+  RayBundle rays;              // its view: camera centre + rays (triangulation)
   std::vector<Eigen::Vector2f> img_px, img_tan;  // subsampled ideal-image points + unit tangents
 };
 
@@ -68,8 +68,9 @@ struct Track {
   WireCurve curve;        // best estimate (triangulated when possible)
   WireCurve curve_depth;  // from the per-point depths of the recent observations
   bool triangulated = false;
-  double sigma_d = 0.0;  // m, plane-offset sigma of the triangulation
-  Eigen::Vector3d last_tri_center = Eigen::Vector3d::Zero();  // camera centre at the last solution
+  double sigma_d = 0.0;        // m, plane-offset sigma of the triangulation
+  bool tri_attempted = false;  // a triangulation was tried
+  Eigen::Vector3d last_tri_center = Eigen::Vector3d::Zero();  // camera centre at the last attempt
   std::deque<ObsRecord> obs;
   std::deque<RayBundle> views;
   uint32_t hits = 0;  // bit i: observed i frames ago
@@ -184,6 +185,7 @@ struct WireStage::Impl {
   std::vector<int> chain_slot;  // chain id -> fragment index this frame
   std::vector<Tentative> tentatives;
   std::vector<uint8_t> loose_used;
+  std::vector<uint8_t> point_flag;  // per edge point, all 0 between uses
   std::vector<double> wbuf, depth;
   std::vector<int> outliers;
   std::vector<DepthSample> sub_samples;
@@ -243,26 +245,33 @@ struct WireStage::Impl {
     outliers.clear();
     for (size_t i = 0; i < ns; ++i) {
       const DepthSample& d = f->samples[i];
-      if (std::abs(d.rho - f->plane.rho(d.ray)) > thr * d.sigma)
+      if (std::abs(d.rho - f->plane.rho(d.ray)) > thr * d.sigma) {
         outliers.push_back(f->sample_points[i]);
+        point_flag[f->sample_points[i]] = 1;
+      }
     }
-    std::sort(outliers.begin(), outliers.end());
-    const Eigen::Isometry3d& T = in->T_odom_cam;
-    f->pts_odom.clear();
     f->pts_point.clear();
+    for (int pid : f->points)
+      if (!point_flag[pid]) f->pts_point.push_back(pid);
+    for (int pid : outliers) point_flag[pid] = 0;
+    // Shape tests on a strided subset of the chain points, back-projected with the fitted
+    // depth (chains are dense, ~1 point per pixel: a subset pins the curve down as well).
+    const Eigen::Isometry3d& T = in->T_odom_cam;
+    const size_t np = f->pts_point.size();
+    const size_t cstride = (np + kMaxCurvePoints - 1) / kMaxCurvePoints;
+    curve_pts.clear();
     depth.clear();
-    for (int pid : f->points) {
-      if (!outliers.empty() && std::binary_search(outliers.begin(), outliers.end(), pid)) continue;
-      const Eigen::Vector3d ray = rayOf(edges->points[pid]);
+    size_t i_near = 0;  // subset point nearest the median depth
+    for (size_t i = 0; i < np; i += cstride) {
+      const Eigen::Vector3d ray = rayOf(edges->points[f->pts_point[i]]);
       const double rho = f->plane.rho(ray);
       if (!(rho > 0.0)) continue;
       const double z = 1.0 / rho;
       if (z < 0.5 * p.min_depth_m || z > 2.0 * p.max_depth_m) continue;
-      f->pts_odom.push_back(T * (ray * z));
-      f->pts_point.push_back(pid);
+      curve_pts.push_back(T * (ray * z));
       depth.push_back(z);
     }
-    if (static_cast<int>(f->pts_odom.size()) < p.min_fit_points) {
+    if (static_cast<int>(curve_pts.size()) < p.min_fit_points) {
       if (count) ++stats->rejected_shape;
       return false;
     }
@@ -270,17 +279,21 @@ struct WireStage::Impl {
       // Median depth and the relative depth sigma there.
       std::vector<double> tmp = depth;
       f->range_m = medianOf(tmp);
-      size_t im = 0;
       for (size_t i = 0; i < depth.size(); ++i)
-        if (std::abs(depth[i] - f->range_m) < std::abs(depth[im] - f->range_m)) im = i;
-      const Eigen::Vector3d ray = rayOf(edges->points[f->pts_point[im]]);
+        if (std::abs(depth[i] - f->range_m) < std::abs(depth[i_near] - f->range_m)) i_near = i;
+      const Eigen::Vector3d p_cam = T.inverse() * curve_pts[i_near];
+      const Eigen::Vector3d ray = p_cam / p_cam.z();
       f->rel_sigma = f->plane.sigma(ray) / std::max(1e-9, f->plane.rho(ray));
     }
-    // Shape tests on a strided subset of the back-projected points.
-    const size_t np = f->pts_odom.size();
-    const size_t cstride = (np + kMaxCurvePoints - 1) / kMaxCurvePoints;
-    curve_pts.clear();
-    for (size_t i = 0; i < np; i += cstride) curve_pts.push_back(f->pts_odom[i]);
+    if (in->gravity_known && in->metric_scale) {
+      double max_h = -1e300;
+      for (const auto& q : curve_pts) max_h = std::max(max_h, q.z() - ground_z);
+      if (max_h < p.min_height_above_ground_m) {
+        if (count) ++stats->rejected_ground;
+        f->ground = true;
+        return false;
+      }
+    }
     wbuf.assign(curve_pts.size(), 1.0);
     if (principalSlope(curve_pts, wbuf, R_odom_model_now) > p.max_slope_deg * M_PI / 180.0) {
       if (count) ++stats->rejected_vertical;
@@ -297,14 +310,6 @@ struct WireStage::Impl {
         f->curve.z_poly[2] > p.max_sag_curvature) {
       if (count) ++stats->rejected_shape;
       return false;
-    }
-    if (in->gravity_known && in->metric_scale) {
-      double max_h = -1e300;
-      for (const auto& q : f->pts_odom) max_h = std::max(max_h, q.z() - ground_z);
-      if (max_h < p.min_height_above_ground_m) {
-        if (count) ++stats->rejected_ground;
-        return false;
-      }
     }
     f->has_depth = true;
     makeView(f, f->pts_point);
@@ -511,6 +516,7 @@ struct WireStage::Impl {
     // Group candidate points by chain in one pass (chains are few, points many).
     std::vector<Fragment> chains;
     chain_slot.clear();
+    point_flag.assign(m.points.size(), 0);
     for (int i = 0; i < static_cast<int>(m.points.size()); ++i) {
       EdgePoint& e = m.points[i];
       if (e.label == kLabelWire) e.label = kLabelWireCandidate;  // recomputed every frame
@@ -523,6 +529,12 @@ struct WireStage::Impl {
       if (slot < 0) {
         slot = static_cast<int>(chains.size());
         chains.emplace_back();
+        if (e.chain < static_cast<int>(m.chains.size())) {
+          const size_t np = static_cast<size_t>(std::max(0, m.chains[e.chain].num_points));
+          chains.back().points.reserve(np);
+          chains.back().samples.reserve(np);
+          chains.back().sample_points.reserve(np);
+        }
       }
       Fragment& f = chains[slot];
       f.points.push_back(i);
@@ -541,8 +553,9 @@ struct WireStage::Impl {
       if (static_cast<int>(f.samples.size()) >= p.min_fit_points && build(&f, true)) {
         ++stats->fitted_chains;
         frags->push_back(std::move(f));
-      } else if (static_cast<int>(f.points.size()) >= p.min_chain_points) {
-        // No usable 3D fit: may still be a known wire, recognised in the image.
+      } else if (!f.ground && static_cast<int>(f.points.size()) >= p.min_chain_points) {
+        // No usable 3D fit: may still be a known wire, recognised in the image. (A chain
+        // whose depths put it on the ground is a ground line, not a chain without depth.)
         f.has_depth = false;
         makeView(&f, f.points);
         loose->push_back(std::move(f));
@@ -624,12 +637,14 @@ struct WireStage::Impl {
       return;
     }
     // Parallax grows slowly: re-solve when the camera moved kRetriangulateM since the last
-    // solution (and always while the track is young).
+    // attempt, accepted or refused (a refused solution only changes as the parallax grows).
     const Eigen::Vector3d c_now = in->T_odom_cam.translation();
-    if (t->triangulated && (c_now - t->last_tri_center).norm() < kRetriangulateM) return;
+    if (t->tri_attempted && (c_now - t->last_tri_center).norm() < kRetriangulateM) return;
     if ((t->views.back().center_odom - t->views.front().center_odom).norm() <
         kTentativeMinBaselineM)
       return;  // not enough parallax yet: keep the per-point-depth estimate
+    t->tri_attempted = true;
+    t->last_tri_center = c_now;
     std::vector<const RayBundle*> sel;
     const size_t n = t->views.size(), m = std::min<size_t>(n, std::max(2, p.ray_views));
     for (size_t k = 0; k < m; ++k) sel.push_back(&t->views[(k * (n - 1)) / (m - 1)]);
@@ -661,7 +676,6 @@ struct WireStage::Impl {
     t->curve = c;
     t->triangulated = true;
     t->sigma_d = sigma_d;
-    t->last_tri_center = c_now;
     if (!depth_recent) t->curve_depth = c;
   }
 
@@ -916,7 +930,8 @@ struct WireStage::Impl {
         tr->id = next_id++;
         tr->R_odom_model = c.R_odom_model;
         tr->curve = tr->curve_depth = c;
-        tr->triangulated = true;
+        tr->triangulated = tr->tri_attempted = true;
+        tr->last_tri_center = in->T_odom_cam.translation();
         tr->views = t.views;
         tr->hits = t.hits;
         tr->range_m =
@@ -1156,7 +1171,6 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
   for (Fragment& f : frags) m.isolation(&f);
   out->stats.observations = static_cast<int>(frags.size());
   m.associate(frags, loose, in.stamp_s);
-  out->stats.loose_chains = static_cast<int>(loose.size());
   out->stats.loose_chains = static_cast<int>(loose.size());
   m.associateTentatives(loose, in.stamp_s);
   m.promoteTentatives(in.stamp_s);
