@@ -313,6 +313,78 @@ TEST(WireStage, HeightBandsAndCorridorDecideTheAlerts) {
   }
 }
 
+// Ground-level lines that the 2D stage may well label thin-ridge candidates: tram rails
+// running along the path inside the corridor, a painted stop line across it and a kerb
+// beside it. None may alert, be confirmed as a wire or have its points labelled a wire.
+TEST(WireStage, GroundLinesNeverAlert) {
+  auto scene_at = [&](int, std::set<int>*) {
+    Scene s;
+    addBackground(&s);
+    s.add(segment({2.0, -0.72, 0.0}, {16.0, -0.72, 0.0}), true, true);  // rails
+    s.add(segment({2.0, 0.72, 0.0}, {16.0, 0.72, 0.0}), true, true);
+    s.add(segment({4.0, -3.0, 0.0}, {4.0, 3.0, 0.0}), true, true);    // painted line
+    s.add(segment({2.0, 1.6, 0.12}, {16.0, 1.6, 0.12}), true, true);  // kerb along the path
+    return s;
+  };
+  const auto log = walk(45, scene_at);
+  int rejected = 0;
+  for (size_t k = 0; k < log.size(); ++k) {
+    const Frame& f = log[k];
+    EXPECT_TRUE(f.out.alerts.empty()) << "frame " << k;
+    EXPECT_TRUE(f.out.wires.empty()) << "frame " << k;
+    EXPECT_EQ(f.wire_points_elsewhere, 0) << "frame " << k;
+    EXPECT_EQ(f.out.stats.tentatives, 0)
+        << "frame " << k;  // ground lines are not depth-free chains
+    rejected += f.out.stats.rejected_ground;
+  }
+  EXPECT_GT(rejected, 45 * 4);  // most ridge edges of the four lines, every frame
+}
+
+// The user walks toward a head-level wire, then turns left by 90 deg (over 0.5 s) and walks
+// along it: the wire leaves the corridor and the alert must end (after the hold and the
+// low-pass of the walking direction), and not come back.
+TEST(WireStage, AlertEndsWhenTheWireLeavesTheCorridor) {
+  const CameraModel cam = testing_scene::testCamera();
+  Scene s;
+  addBackground(&s);
+  s.addTexture({-4, 9, 0}, {16, 0, 0}, {0, 0, 4}, 200, 0.4, 31);  // facade seen after the turn
+  s.add(headWire(5.0), true, true);
+  WireStage stage;
+  EdgeMap map;
+  Eigen::Vector3d pos(0.0, 0.0, kCamZ);
+  double yaw = 0.0;
+  const int turn_start = 25, turn_frames = 15;
+  int last_alert = -1, first_alert = -1;
+  for (int k = 0; k < 120; ++k) {
+    if (k >= turn_start && k < turn_start + turn_frames) yaw += 0.5 * M_PI / turn_frames;
+    const Eigen::Vector3d v(kSpeed * std::cos(yaw), kSpeed * std::sin(yaw), 0.0);
+    pos += v * kDt;
+    const Eigen::Isometry3d T = cameraPose(
+        {pos.x(), pos.y(), kCamZ + 0.02 * std::sin(2 * M_PI * 2.0 * kDt * k)}, yaw, 0.08);
+    testing_scene::renderScene(s, cam, T, 900 + k, testing_scene::RenderOptions(), &map);
+    WireFrameInput in;
+    in.stamp_s = 20.0 + k * kDt;
+    in.T_odom_cam = T;
+    in.gravity_known = in.metric_scale = true;
+    in.ground_z_m = 0.0;
+    in.v_odom_mps = v;
+    WireFrameOutput out;
+    stage.process(in, cam, map, &out);
+    if (!out.alerts.empty()) {
+      if (first_alert < 0) first_alert = k;
+      last_alert = k;
+      EXPECT_EQ(out.alerts[0].level, kLevelHead);
+    }
+  }
+  EXPECT_GE(first_alert, 2);
+  EXPECT_LE(first_alert, 6);
+  // Before the turn the wire is 5 - 0.05 k m ahead: alerted all the way to the turn.
+  EXPECT_GE(last_alert, turn_start);
+  // Ends within 1 s of the end of the turn (0.4 s hold + the 1 s walking-direction
+  // low-pass) and stays off: the wire now runs along the path ~3.8 m to the right.
+  EXPECT_LE(last_alert, turn_start + turn_frames + 30) << "alert still on long after the turn";
+}
+
 TEST(WireStage, NoGravityOrNoScaleMeansNoAlertsButTracks) {
   auto scene_at = [&](int, std::set<int>* wires) {
     Scene s;
