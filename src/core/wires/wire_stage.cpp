@@ -137,6 +137,10 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   nonneg("height_margin_m", p.height_margin_m);
   nonneg("alert_hold_s", p.alert_hold_s);
   nonneg("isolation_exclude_px", p.isolation_exclude_px);
+  positive("track_gate_px", p.track_gate_px);
+  positive("ray_angle_sigma_rad", p.ray_angle_sigma_rad);
+  positive("ray_window_s", p.ray_window_s);
+  positive("depth_prior_rel", p.depth_prior_rel);
   if (e.tellp() == 0) {
     if (!(p.max_depth_m > p.min_depth_m))
       e << "wires/max_depth_m must exceed wires/min_depth_m";
@@ -151,6 +155,8 @@ bool checkWireParams(const WireParams& p, std::string* error) {
       e << "wires: need alert_start_hits <= alert_window <= 31";
     else if (!(p.min_inlier_fraction >= 0.0 && p.min_inlier_fraction <= 1.0))
       e << "wires/min_inlier_fraction must be in [0, 1]";
+    else if (p.ray_views < 2)
+      e << "wires/ray_views must be >= 2";
     else if (p.isolation_search_px <= p.isolation_exclude_px)
       e << "wires/isolation_search_px must exceed wires/isolation_exclude_px";
   }

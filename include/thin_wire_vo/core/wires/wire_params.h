@@ -62,7 +62,7 @@ struct WireParams {
   // Multi-view triangulation of a track from the rays of its recent views (parallax).
   bool triangulate = true;  // refine tracks from rays (else per-point depths only)
   double ray_angle_sigma_rad =
-      0.003;  // rad, angular noise of a ray through a wire's edge point (ridge half width incl.)
+      0.003;  // rad, angular noise of a ray through a wire edge point (edge position, pose jitter)
   double ray_window_s = 1.5;  // s, views of a track used for triangulation
   int ray_views = 10;         // views used per triangulation (evenly spread, newest included)
   double depth_prior_rel =

@@ -9,8 +9,12 @@
 // around them (facade/window lines; a wire is isolated in depth from what lies behind
 // it); (3) fragments of one wire are merged; (4) observations are associated with tracks
 // by 3D curve distance (persistent ids, weights decaying in time so the curve follows wind
-// sway), tracks age out; (5) confirmed wires get the hazard geometry and an alert state
-// machine. Points of confirmed wires are labelled kLabelWire in the edge map.
+// sway), tracks age out; chains without a usable depth fit continue a track if they lie
+// on its projection in the image, or are followed as tentatives until the rays of their
+// views triangulate (parallax of walking) into a hanging wire; tracks are refined by the
+// same multi-view triangulation, which also models the offset of a ridge's two edges so
+// views holding one or both edges agree; (5) confirmed wires get the hazard geometry and
+// an alert state machine. Points of confirmed wires are labelled kLabelWire in the edge map.
 //
 // Not thread-safe; one instance per pipeline. Call reset() whenever odom is re-defined
 // (tracking reset); a change of gravity_known from false to true resets by itself.
