@@ -33,8 +33,9 @@ tracking:
   pyramid_levels: 3  # levels of the edge index pyramid (cells of 1, 2, 4, ... px); 1 = no coarse-to-fine
   search_range_px: 4  # px, match search range along the gradient at the finest level
   coarse_search_cells: 10  # cells, match search range at the coarse levels (x cell size in px)
-  fine_iterations: 6  # Levenberg-Marquardt iterations at the finest level
-  coarse_iterations: 6  # Levenberg-Marquardt iterations per coarse level
+  fine_iterations: 6  # match-then-optimise rounds at the finest level (re-matching along the gradient each round)
+  coarse_iterations: 6  # match-then-optimise rounds per coarse pyramid level
+  inner_iterations: 3  # Levenberg-Marquardt iterations per round, with the matches held fixed
   huber_px: 1  # px, Huber threshold of the residual at the finest level (scaled by the cell size)
   localization_sigma_px: 0.5  # px, edge localisation error used to weight residuals
   max_grad_angle_deg: 40  # deg, max gradient-direction difference of a tracking match

@@ -45,8 +45,11 @@ mkdir -p "$RUN"
 T0=$(date +%s)
 if [ "$MODE" = ros ]; then
   echo "== replaying through the ROS node (roslaunch thin_wire_vo replay.launch)"
+  # setup.bash reads unset variables (ROS_DISTRO): not under set -u.
+  set +u
   # shellcheck disable=SC1091
   source "$ROOT/build/devel/setup.bash"
+  set -u
   export ROS_HOME=$REPORT/ros_home ROS_MASTER_URI=http://localhost:11391
   roscore -p 11391 > "$REPORT/roscore.log" 2>&1 &
   CORE=$!

@@ -43,10 +43,11 @@ bool parsePose(const std::string& s, Eigen::Isometry3d* T) {
 
 // Per frame: input hygiene -> gyro rotation prior -> visual odometry (vis frame, visual
 // units) -> IMU fusion (gravity-aligned odom, metric scale, ground) -> wires + alerts.
-// The VO stays in its own frame and units; odom = R_odom_vis * scale * vis. The scale
-// estimate may still move while it converges: the published trajectory is re-expressed with
-// the current scale (consistent as a whole) rather than integrating increments at a
-// changing scale.
+// The VO stays in its own frame and units: odom orientation = R_odom_vis * R_vis_cam, and
+// odom positions integrate the visual increments at the current scale (m per visual unit).
+// Integrating, rather than re-expressing the whole trajectory with the latest scale, keeps
+// odom continuous (no jumps when the scale estimate moves) and follows the slow scale drift
+// of monocular VO: each stretch of the path gets the scale measured while it was walked.
 struct Pipeline::Impl {
   explicit Impl(const PipelineParams& p)
       : params(p), vo(p), fusion(p.imu, p.ground, fusionOptions(p)), wires(p.wires) {
@@ -67,6 +68,9 @@ struct Pipeline::Impl {
   std::string imu_warning;
   double last_stamp = std::numeric_limits<double>::quiet_NaN();
   std::string pending_reset;
+  bool have_odom_prev = false;
+  Eigen::Vector3d p_vis_prev = Eigen::Vector3d::Zero();   // visual units, last VO position
+  Eigen::Vector3d p_odom_prev = Eigen::Vector3d::Zero();  // m, last odom position
   std::vector<Eigen::Vector3d> ground_pts;  // reused buffers
   std::vector<double> ground_w;
 
@@ -130,6 +134,8 @@ const std::string& Pipeline::imuWarning() const { return impl_->imu_warning; }
 void Pipeline::rescale(double factor) {
   if (!(factor > 0.0) || !std::isfinite(factor)) return;
   impl_->vo.rescale(factor);
+  impl_->p_vis_prev *= factor;
+  impl_->p_odom_prev *= factor;  // the whole trajectory, as the VO's
   impl_->fusion.rescaleVisual(factor);
 }
 
@@ -208,7 +214,14 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
   const Eigen::Matrix3d& R_ov = st.R_odom_vis;
   Eigen::Isometry3d T_odom_cam = Eigen::Isometry3d::Identity();
   T_odom_cam.linear() = R_ov * T_vis_cam.linear();
-  T_odom_cam.translation() = s * (R_ov * T_vis_cam.translation());
+  if (!m.have_odom_prev) {
+    m.p_odom_prev = s * (R_ov * T_vis_cam.translation());
+    m.have_odom_prev = true;
+  } else {
+    m.p_odom_prev += s * (R_ov * (T_vis_cam.translation() - m.p_vis_prev));
+  }
+  m.p_vis_prev = T_vis_cam.translation();
+  T_odom_cam.translation() = m.p_odom_prev;
   out->T_odom_cam = T_odom_cam;
   out->v_odom_mps = s * (R_ov * v_vis);
   Matrix6d G = Matrix6d::Zero();  // [t, r] in vis (visual units) -> odom (m)
