@@ -100,37 +100,52 @@ int Tracker::search(const VoFrame& cur, int level, const Eigen::Vector2d& u,
                            static_cast<float>(params_.max_grad_ratio));
 }
 
-void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int level, int count,
-                       double range_px, double huber_px, const Eigen::Vector3d& t_weight,
-                       Eval* e) const {
+void Tracker::matchAll(const VoFrame& cur, const Eigen::Isometry3d& T, int level, int count,
+                       double range_px) {
+  match_.assign(count, -2);
+  const Eigen::Matrix3d R = T.linear();
+  const Eigen::Vector3d t = T.translation();
+  const double fx = cam_.fx, fy = cam_.fy, cx = cam_.cx, cy = cam_.cy;
+  const double margin = params_.image_margin_px;
+  const double xmax = cur.edges.width - 1 - margin, ymax = cur.edges.height - 1 - margin;
+  const int range_cells = std::max(0, static_cast<int>(std::ceil(range_px / (1 << level))));
+  for (int i = 0; i < count; ++i) {
+    const Sel& s = sel_[i];
+    const Eigen::Vector3d q = R * s.ray + t * s.rho;
+    if (q.z() < 1e-6) continue;  // behind the camera: not used
+    const double iz = 1.0 / q.z();
+    const Eigen::Vector2d u(fx * q.x() * iz + cx, fy * q.y() * iz + cy);
+    if (!(u.x() >= margin && u.y() >= margin && u.x() <= xmax && u.y() <= ymax)) continue;
+    match_[i] = search(cur, level, u, s.n, s.grad_norm, range_cells);
+  }
+}
+
+void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count, double huber_px,
+                       const Eigen::Vector3d& t_weight, Eval* e) const {
   *e = Eval();
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d& tw = t_weight;
   const double fx = cam_.fx, fy = cam_.fy, cx = cam_.cx, cy = cam_.cy;
-  const double margin = params_.image_margin_px;
-  const double xmax = cur.edges.width - 1 - margin, ymax = cur.edges.height - 1 - margin;
   const double sl2 = params_.localization_sigma_px * params_.localization_sigma_px;
-  const int range_cells = std::max(0, static_cast<int>(std::ceil(range_px / (1 << level))));
-  const double penalty_r = range_px + huber_px;
   const double sl = params_.localization_sigma_px;
   const double ke = huber_px / sl;  // Huber threshold on the normalised residual
   const bool marginal = params_.marginal_depth_likelihood;
   Eigen::Matrix<double, 1, 6> J;
   for (int i = 0; i < count; ++i) {
+    const int id = match_[i];
+    if (id == -2) continue;  // not warped into the image at matching time
+    ++e->used;
+    if (id < 0) continue;
     const Sel& s = sel_[i];
     const Eigen::Vector3d q = R * s.ray + t * s.rho;  // rho * point in cur frame
-    if (q.z() < 1e-6) continue;                        // behind the camera: not used
+    if (q.z() < 1e-6) continue;
     const double iz = 1.0 / q.z();
     const Eigen::Vector2d u(fx * q.x() * iz + cx, fy * q.y() * iz + cy);
-    if (!(u.x() >= margin && u.y() >= margin && u.x() <= xmax && u.y() <= ymax)) continue;
-    ++e->used;
     // d u / d q  (2x3)
     const double a00 = fx * iz, a02 = -fx * q.x() * iz * iz;
     const double a11 = fy * iz, a12 = -fy * q.y() * iz * iz;
-    const int id = search(cur, level, u, s.n, s.grad_norm, range_cells);
-    const Eigen::Vector2d nrm =
-        (id >= 0 ? cur.normal[id] : s.n).cast<double>();  // residual direction
+    const Eigen::Vector2d nrm = cur.normal[id].cast<double>();  // residual direction
     // Depth uncertainty moves the warped point by (du/drho) sigma = (gq . t) sigma along
     // the residual direction. Marginalising the depth gives the residual variance
     // s2 = sl2 + (gq . t)^2 sigma^2 and the cost huber(r / s) + log(s / sl): the log term
@@ -141,12 +156,9 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int level
     const double d = gq.dot(tt);
     const double sig2 = s.sigma * s.sigma;
     const double s2 = sl2 + d * d * sig2;
-    if (id < 0) {
-      e->cost += huberCost(penalty_r / sl, ke);
-      continue;
-    }
     ++e->matched;
     const Eigen::Vector2f& m = cur.edges.points[id].pos_undist_px;
+    // Point-to-tangent-line distance of the warped point to the matched new edge.
     const double r = nrm.x() * (u.x() - m.x()) + nrm.y() * (u.y() - m.y());
     const double sd = std::sqrt(s2);
     const double en = r / sd;  // normalised residual
@@ -203,7 +215,8 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
   Eigen::Isometry3d T = T_guess;
   const Eigen::Vector3d t_guess = T_guess.translation();
   double w_t = 0.0;  // information of the translation prior, 1/unit^2
-  if (params_.translation_prior_sigma_rel > 0.0 && median_rho_ > 0.0 && translation_prior_scale > 0.0) {
+  if (params_.translation_prior_sigma_rel > 0.0 && median_rho_ > 0.0 &&
+      translation_prior_scale > 0.0) {
     const double sig = params_.translation_prior_sigma_rel * translation_prior_scale / median_rho_;
     w_t = 1.0 / (sig * sig);
   }
@@ -233,32 +246,51 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
       ev->H.bottomRightCorner<3, 3>() += rot_prior->weight * Eigen::Matrix3d::Identity();
       ev->g.tail<3>() += rot_prior->weight * r;
     };
+    // ICP-style: match along the gradients at the current estimate, then Levenberg-
+    // Marquardt with the matches held fixed (a smooth cost, so accepted steps really
+    // descend), then re-match. Re-matching inside every LM step instead makes the cost
+    // jump with each changed match and stalls LM in spurious minima.
     const Eigen::Vector3d t_weight = T.translation();
-    evaluate(cur, T, level, count, range, huber, t_weight, &e);
-    addPrior(T, &e);
-    double lambda = 1e-3;
-    for (int it = 0; it < iters; ++it) {
-      if (e.matched < 6) break;
-      Matrix6d A = e.H;
-      const double tiny = 1e-9 * (A.trace() / 6.0 + 1e-12);
-      for (int k = 0; k < 6; ++k) A(k, k) += lambda * A(k, k) + tiny;
-      const Vector6d dx = A.ldlt().solve(-e.g);
-      if (!dx.allFinite()) break;
-      const Eigen::Isometry3d Tn = expSE3(dx) * T;
-      evaluate(cur, Tn, level, count, range, huber, t_weight, &en);
-      addPrior(Tn, &en);
-      ++out->iterations;
-      if (en.cost < e.cost) {
-        T = Tn;
-        e = en;
-        lambda = std::max(1e-7, lambda * 0.3);
-        if (dx.tail<3>().norm() < 1e-6 && dx.head<3>().norm() * (median_rho_ + 1e-9) < 1e-6)
-          break;
-      } else {
-        lambda *= 8.0;
-        if (lambda > 1e4) break;
+    const int inner = std::max(1, params_.inner_iterations);
+    for (int round = 0; round < iters; ++round) {
+      matchAll(cur, T, level, count, range);
+      evaluate(cur, T, count, huber, t_weight, &e);
+      addPrior(T, &e);
+      double lambda = 1e-4;
+      bool moved = false, converged = false;
+      for (int it = 0; it < inner; ++it) {
+        if (e.matched < 6) break;
+        Matrix6d A = e.H;
+        const double tiny = 1e-9 * (A.trace() / 6.0 + 1e-12);
+        for (int k = 0; k < 6; ++k) A(k, k) += lambda * A(k, k) + tiny;
+        const Vector6d dx = A.ldlt().solve(-e.g);
+        if (!dx.allFinite()) break;
+        const Eigen::Isometry3d Tn = expSE3(dx) * T;
+        evaluate(cur, Tn, count, huber, t_weight, &en);
+        addPrior(Tn, &en);
+        ++out->iterations;
+        if (en.cost <= e.cost) {
+          T = Tn;
+          e = en;
+          moved = true;
+          lambda = std::max(1e-7, lambda * 0.3);
+          if (dx.tail<3>().norm() < 1e-6 && dx.head<3>().norm() * (median_rho_ + 1e-9) < 1e-6) {
+            converged = true;
+            break;
+          }
+        } else {
+          lambda *= 8.0;
+          if (lambda > 1e4) break;
+        }
       }
+      if (!moved || (converged && round > 0)) break;
     }
+  }
+  // Final statistics at the solution with fresh matches.
+  {
+    const double range = params_.search_range_px;
+    matchAll(cur, T, 0, n_fine, range);
+    evaluate(cur, T, n_fine, params_.huber_px, T.translation(), &e);
   }
 
   out->T_cur_prev = T;

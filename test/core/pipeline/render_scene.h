@@ -1,5 +1,5 @@
 // Test helper: a small analytic renderer of a textured corridor (floor, two walls, far
-// wall) with 4x supersampling anti-aliasing, for pipeline tests on real images through
+// wall) with ss x ss supersampling anti-aliasing, for pipeline tests on real images through
 // the real edge detector. World frame = camera optical frame at t = 0 (x right, y down,
 // z forward).
 #pragma once
@@ -35,9 +35,11 @@ inline float texture(double a, double b, int seed) {
     for (int db = -1; db <= 1; ++db) {
       const int ka = ja + da, kb = jb + db;
       if (hash01(ka, kb, seed + 1) > 0.7f) continue;
-      const double ca = (ka + hash01(ka, kb, seed + 2)) * c, cb = (kb + hash01(ka, kb, seed + 3)) * c;
+      const double ca = (ka + hash01(ka, kb, seed + 2)) * c,
+                   cb = (kb + hash01(ka, kb, seed + 3)) * c;
       const double r = 0.05 + 0.13 * hash01(ka, kb, seed + 4);
-      if ((a - ca) * (a - ca) + (b - cb) * (b - cb) < r * r) v = 30.f + 200.f * hash01(ka, kb, seed + 5);
+      if ((a - ca) * (a - ca) + (b - cb) * (b - cb) < r * r)
+        v = 30.f + 200.f * hash01(ka, kb, seed + 5);
     }
   return v;
 }
@@ -66,10 +68,18 @@ struct Corridor {
       best = s;
       const Eigen::Vector3d p = o + s * d;
       switch (plane) {
-        case 0: v = texture(p.x(), p.z(), seed); break;
-        case 1: v = texture(p.z(), p.y(), seed + 10); break;
-        case 2: v = texture(p.z(), p.y(), seed + 20); break;
-        default: v = texture(p.x(), p.y(), seed + 30); break;
+        case 0:
+          v = texture(p.x(), p.z(), seed);
+          break;
+        case 1:
+          v = texture(p.z(), p.y(), seed + 10);
+          break;
+        case 2:
+          v = texture(p.z(), p.y(), seed + 20);
+          break;
+        default:
+          v = texture(p.x(), p.y(), seed + 30);
+          break;
       }
     };
     if (d.y() > 0) hit((floor_y - o.y()) / d.y(), 0);
@@ -100,9 +110,9 @@ inline Eigen::Isometry3d walkPose(double t) {
   return T;
 }
 
-// Renders the corridor seen from T_world_cam (2x2 supersampling, sensor noise sigma 1).
-inline cv::Mat render(const Corridor& sc, const CameraModel& cam, const Eigen::Isometry3d& T_world_cam,
-                      unsigned noise_seed) {
+// Renders the corridor seen from T_world_cam (ss x ss supersampling, sensor noise sigma 1).
+inline cv::Mat render(const Corridor& sc, const CameraModel& cam,
+                      const Eigen::Isometry3d& T_world_cam, unsigned noise_seed, int ss = 2) {
   cv::Mat img(cam.height, cam.width, CV_8UC1);
   std::mt19937 rng(noise_seed);
   std::normal_distribution<float> N(0.f, 1.f);
@@ -112,13 +122,14 @@ inline cv::Mat render(const Corridor& sc, const CameraModel& cam, const Eigen::I
     uint8_t* row = img.ptr<uint8_t>(y);
     for (int x = 0; x < cam.width; ++x) {
       float acc = 0.f;
-      for (int sy = 0; sy < 2; ++sy)
-        for (int sx = 0; sx < 2; ++sx) {
-          const double u = x - 0.25 + 0.5 * sx, v = y - 0.25 + 0.5 * sy;
-          const Eigen::Vector3d d = R * Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      for (int sy = 0; sy < ss; ++sy)
+        for (int sx = 0; sx < ss; ++sx) {
+          const double u = x - 0.5 + (sx + 0.5) / ss, v = y - 0.5 + (sy + 0.5) / ss;
+          const Eigen::Vector3d d =
+              R * Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
           acc += sc.shade(o, d);
         }
-      row[x] = cv::saturate_cast<uint8_t>(acc * 0.25f + N(rng));
+      row[x] = cv::saturate_cast<uint8_t>(acc / (ss * ss) + N(rng));
     }
   }
   return img;

@@ -18,47 +18,75 @@
 namespace twv {
 
 struct TrackingParams {
-  int max_points = 1200;             // points used at the finest level (budget)
-  int coarse_max_points = 500;       // points used at the coarse levels
-  int pyramid_levels = 3;            // index levels: cells of 1, 2, 4 ... px
-  double search_range_px = 4.0;      // px, search range along the gradient at the finest level
-  int coarse_search_cells = 10;      // cells, search range at the coarse levels
-  int fine_iterations = 6;           // LM iterations at the finest level
-  int coarse_iterations = 6;         // LM iterations per coarse level
-  double huber_px = 1.0;             // px, Huber threshold at the finest level (x cell size on coarse levels)
+  int max_points = 1200;         // points used at the finest level (budget)
+  int coarse_max_points = 500;   // points used at the coarse levels
+  int pyramid_levels = 3;        // index levels: cells of 1, 2, 4 ... px
+  double search_range_px = 4.0;  // px, search range along the gradient at the finest level
+  int coarse_search_cells = 10;  // cells, search range at the coarse levels
+  int fine_iterations = 6;       // match / LM rounds at the finest level
+  int coarse_iterations = 6;     // match / LM rounds per coarse level
+  int inner_iterations = 3;      // LM iterations per round (matches held fixed)
+  double huber_px = 1.0;  // px, Huber threshold at the finest level (x cell size on coarse levels)
   double localization_sigma_px = 0.5;  // px, edge localisation error (weighting)
-  double max_grad_angle_deg = 40.0;  // deg, max gradient-direction difference of a match
-  double max_grad_ratio = 2.5;       // max ratio of gradient norms of a match (either way)
-  double min_track_sigma_ratio = 4.0;  // use only points whose inv-depth sigma <= this x the best-quartile sigma
-  int min_matches = 40;              // fewer inlier matches -> tracking lost
+  double max_grad_angle_deg = 40.0;    // deg, max gradient-direction difference of a match
+  double max_grad_ratio = 2.5;         // max ratio of gradient norms of a match (either way)
+  double min_track_sigma_ratio =
+      4.0;               // use only points whose inv-depth sigma <= this x the best-quartile sigma
+  int min_matches = 40;  // fewer inlier matches -> tracking lost
   double min_quality = 0.15;         // quality (inlier fraction of used points) below -> lost
   double max_rotation_rad = 0.6;     // rad, larger estimated inter-frame rotation -> lost
   double max_translation_rel = 0.6;  // |t| x median inverse depth above this -> lost (diverged)
   double image_margin_px = 2.0;      // px, warped points closer to the border are not matched
-  bool marginal_depth_likelihood = false;  // residual variance from depth sigma at the current estimate (+ log term)
-  double translation_prior_sigma_rel = 0.0;  // sigma of the translation around the guess, x median depth (0 = off)
+  bool marginal_depth_likelihood =
+      false;  // residual variance from depth sigma at the current estimate (+ log term)
+  double translation_prior_sigma_rel =
+      0.0;  // sigma of the translation around the guess, x median depth (0 = off)
 
   template <class V>
   void visit(V& v) {
-    v("max_points", max_points, "points used by tracking at the finest level (budget, best-constrained first)");
-    v("coarse_max_points", coarse_max_points, "points used by tracking at the coarse pyramid levels");
-    v("pyramid_levels", pyramid_levels, "levels of the edge index pyramid (cells of 1, 2, 4, ... px); 1 = no coarse-to-fine");
-    v("search_range_px", search_range_px, "px, match search range along the gradient at the finest level");
-    v("coarse_search_cells", coarse_search_cells, "cells, match search range at the coarse levels (x cell size in px)");
-    v("fine_iterations", fine_iterations, "Levenberg-Marquardt iterations at the finest level");
-    v("coarse_iterations", coarse_iterations, "Levenberg-Marquardt iterations per coarse level");
-    v("huber_px", huber_px, "px, Huber threshold of the residual at the finest level (scaled by the cell size)");
-    v("localization_sigma_px", localization_sigma_px, "px, edge localisation error used to weight residuals");
-    v("max_grad_angle_deg", max_grad_angle_deg, "deg, max gradient-direction difference of a tracking match");
-    v("max_grad_ratio", max_grad_ratio, "max ratio of the gradient norms of a tracking match (either way)");
-    v("min_track_sigma_ratio", min_track_sigma_ratio, "points with inverse-depth sigma above this x the best-quartile sigma are not used");
+    v("max_points", max_points,
+      "points used by tracking at the finest level (budget, best-constrained first)");
+    v("coarse_max_points", coarse_max_points,
+      "points used by tracking at the coarse pyramid levels");
+    v("pyramid_levels", pyramid_levels,
+      "levels of the edge index pyramid (cells of 1, 2, 4, ... px); 1 = no coarse-to-fine");
+    v("search_range_px", search_range_px,
+      "px, match search range along the gradient at the finest level");
+    v("coarse_search_cells", coarse_search_cells,
+      "cells, match search range at the coarse levels (x cell size in px)");
+    v("fine_iterations", fine_iterations,
+      "match-then-optimise rounds at the finest level (re-matching along the gradient each round)");
+    v("coarse_iterations", coarse_iterations,
+      "match-then-optimise rounds per coarse pyramid level");
+    v("inner_iterations", inner_iterations,
+      "Levenberg-Marquardt iterations per round, with the matches held fixed");
+    v("huber_px", huber_px,
+      "px, Huber threshold of the residual at the finest level (scaled by the cell size)");
+    v("localization_sigma_px", localization_sigma_px,
+      "px, edge localisation error used to weight residuals");
+    v("max_grad_angle_deg", max_grad_angle_deg,
+      "deg, max gradient-direction difference of a tracking match");
+    v("max_grad_ratio", max_grad_ratio,
+      "max ratio of the gradient norms of a tracking match (either way)");
+    v("min_track_sigma_ratio", min_track_sigma_ratio,
+      "points with inverse-depth sigma above this x the best-quartile sigma are not used");
     v("min_matches", min_matches, "inlier matches below this -> tracking lost");
-    v("min_quality", min_quality, "0..1, tracking quality (inlier fraction of used points) below this -> lost");
-    v("max_rotation_rad", max_rotation_rad, "rad, estimated inter-frame rotation above this -> lost (diverged)");
-    v("max_translation_rel", max_translation_rel, "translation x median inverse depth above this -> lost (diverged)");
-    v("image_margin_px", image_margin_px, "px, warped points closer than this to the image border are not matched");
-    v("marginal_depth_likelihood", marginal_depth_likelihood, "weight residuals by the depth uncertainty at the current motion estimate with the Gaussian log-normaliser (rotation-dominant while depth is unconverged); false = weights fixed at the initial guess");
-    v("translation_prior_sigma_rel", translation_prior_sigma_rel, "sigma of the translation prior around the initial guess, relative to the median depth (0 = off); keeps ambiguous lateral motion from being explained by translation while depth is unconverged");
+    v("min_quality", min_quality,
+      "0..1, tracking quality (inlier fraction of used points) below this -> lost");
+    v("max_rotation_rad", max_rotation_rad,
+      "rad, estimated inter-frame rotation above this -> lost (diverged)");
+    v("max_translation_rel", max_translation_rel,
+      "translation x median inverse depth above this -> lost (diverged)");
+    v("image_margin_px", image_margin_px,
+      "px, warped points closer than this to the image border are not matched");
+    v("marginal_depth_likelihood", marginal_depth_likelihood,
+      "weight residuals by the depth uncertainty at the current motion estimate with the Gaussian "
+      "log-normaliser (rotation-dominant while depth is unconverged); false = weights fixed at the "
+      "initial guess");
+    v("translation_prior_sigma_rel", translation_prior_sigma_rel,
+      "sigma of the translation prior around the initial guess, relative to the median depth (0 = "
+      "off); keeps ambiguous lateral motion from being explained by translation while depth is "
+      "unconverged");
   }
 };
 
@@ -92,17 +120,17 @@ class Tracker {
   // translation_prior_scale multiplies the translation-prior sigma (e.g. grows with the
   // time since prev when frames were dropped).
   bool track(const VoFrame& prev, const VoFrame& cur, const CameraModel& cam,
-             const Eigen::Isometry3d& T_guess, const RotationPrior* rot_prior,
-             TrackingResult* out, double translation_prior_scale = 1.0);
+             const Eigen::Isometry3d& T_guess, const RotationPrior* rot_prior, TrackingResult* out,
+             double translation_prior_scale = 1.0);
 
   const TrackingParams& params() const { return params_; }
 
  private:
-  struct Sel {  // a selected old point
+  struct Sel {            // a selected old point
     Eigen::Vector3d ray;  // [xn, yn, 1] on the ideal image of prev
     Eigen::Vector2f n;    // unit gradient (prev)
     float grad_norm;
-    double rho, sigma;    // inverse depth and its sigma
+    double rho, sigma;  // inverse depth and its sigma
   };
   struct Eval {
     double cost = 0.0;
@@ -112,20 +140,25 @@ class Tracker {
     double sq_inlier = 0.0, chi2 = 0.0;
   };
   void select(const VoFrame& prev);
-  void evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int level, int count,
-                double range_px, double huber_px, const Eigen::Vector3d& t_weight,
-                Eval* e) const;
+  // Matches the first `count` selected points at motion T (match_: id, -1 none, -2 not
+  // warped into the image).
+  void matchAll(const VoFrame& cur, const Eigen::Isometry3d& T, int level, int count,
+                double range_px);
+  // Robust cost, gradient and Gauss-Newton Hessian at T with the matches held fixed.
+  void evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count, double huber_px,
+                const Eigen::Vector3d& t_weight, Eval* e) const;
   int search(const VoFrame& cur, int level, const Eigen::Vector2d& u, const Eigen::Vector2f& n,
              float grad_norm, int range_cells) const;
 
   TrackingParams params_;
   double cos_max_angle_ = 0.0;
   CameraModel cam_;
-  std::vector<Sel> sel_;       // finest-level selection (first coarse_count_ form the coarse subset)
+  std::vector<Sel> sel_;  // finest-level selection (first coarse_count_ form the coarse subset)
   std::vector<Sel> scratch_;
   std::vector<Sel> fine_;
   std::vector<float> keys_, tmp_, rhos_;
   std::vector<char> taken_;
+  std::vector<int> match_;
   int coarse_count_ = 0;
   double median_rho_ = 0.0;
 };
