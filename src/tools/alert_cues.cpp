@@ -36,6 +36,8 @@
 
 #if __has_include(<alsa/asoundlib.h>)
 #include <alsa/asoundlib.h>
+
+#include "ros_tool_args.h"
 #define TWV_HAVE_ALSA_HEADERS 1
 #else
 #define TWV_HAVE_ALSA_HEADERS 0
@@ -524,17 +526,8 @@ void onSigterm(int) { ros::requestShutdown(); }
 }  // namespace
 
 int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      printHelp();
-      return 0;
-    }
-    if (a.rfind("--", 0) == 0) {
-      std::fprintf(stderr, "alert_cues: unknown option %s (see --help)\n", a.c_str());
-      return 2;
-    }
-  }
+  const int rc = twv::handleRosToolArgs(argc, argv, "alert_cues", printHelp);
+  if (rc >= 0) return rc;
   ros::init(argc, argv, "alert_cues");
   std::signal(SIGTERM, onSigterm);
   ros::NodeHandle nh, pnh("~");

@@ -17,6 +17,8 @@
 #include <opencv2/videoio.hpp>
 #include <string>
 
+#include "ros_tool_args.h"
+
 namespace {
 
 void printHelp() {
@@ -274,17 +276,8 @@ class CameraNode {
 }  // namespace
 
 int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      printHelp();
-      return 0;
-    }
-    if (a.rfind("--", 0) == 0) {
-      std::fprintf(stderr, "camera_node: unknown option %s (see --help)\n", a.c_str());
-      return 2;
-    }
-  }
+  const int rc = twv::handleRosToolArgs(argc, argv, "camera_node", printHelp);
+  if (rc >= 0) return rc;
   ros::init(argc, argv, "camera_node");
   ros::NodeHandle nh, pnh("~");
   try {

@@ -11,24 +11,9 @@ BUILD=${1:?usage: test_alert_cues.sh BUILD_DIR}
 BUILD=$(cd "$BUILD" && pwd)
 AC="$BUILD/devel/lib/thin_wire_vo/alert_cues"
 [ -x "$AC" ] || { echo "FAIL: $AC not built"; exit 1; }
-TMP=$(mktemp -d)
-CORE_PID=""
-NODE_PID=""
-cleanup() {
-  [ -n "$NODE_PID" ] && kill "$NODE_PID" 2>/dev/null
-  [ -n "$CORE_PID" ] && kill "$CORE_PID" 2>/dev/null && wait "$CORE_PID" 2>/dev/null
-  rm -rf "$TMP"
-}
-trap cleanup EXIT
-PASS=0
-FAIL=0
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-export PATH=/usr/bin:$PATH ROS_HOME="$TMP/ros" ROS_HOSTNAME=localhost
-# shellcheck disable=SC1091
-set +u
-source "$BUILD/devel/setup.bash"
-set -u
+# shellcheck source=ros_test_lib.sh
+source "$(dirname "$0")/ros_test_lib.sh"
+ros_env
 
 "$AC" --help | grep -q "usage: alert_cues" && ok "--help" || bad "--help"
 "$AC" --bogus > /dev/null 2> "$TMP/err"

@@ -12,24 +12,9 @@ HERE="$(cd "$(dirname "$0")" && pwd)"
 SRC="$(cd "$HERE/../.." && pwd)"
 CN="$BUILD/devel/lib/thin_wire_vo/camera_node"
 [ -x "$CN" ] || { echo "FAIL: $CN not built"; exit 1; }
-TMP=$(mktemp -d)
-CORE_PID=""
-NODE_PID=""
-cleanup() {
-  [ -n "$NODE_PID" ] && kill "$NODE_PID" 2>/dev/null
-  [ -n "$CORE_PID" ] && kill "$CORE_PID" 2>/dev/null && wait "$CORE_PID" 2>/dev/null
-  rm -rf "$TMP"
-}
-trap cleanup EXIT
-PASS=0
-FAIL=0
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-export PATH=/usr/bin:$PATH ROS_HOME="$TMP/ros" ROS_HOSTNAME=localhost
-set +u
-# shellcheck disable=SC1091
-source "$BUILD/devel/setup.bash"
-set -u
+# shellcheck source=ros_test_lib.sh
+source "$(dirname "$0")/ros_test_lib.sh"
+ros_env
 CALIB="$SRC/config/camera_example.yaml"
 
 "$CN" --help | grep -q "usage: camera_node" && ok "--help" || bad "--help"

@@ -9,18 +9,8 @@ HERE="$(cd "$(dirname "$0")" && pwd)"
 SRC="$(cd "$HERE/../.." && pwd)"
 DP="$BUILD/devel/lib/thin_wire_vo/dataset_player"
 [ -x "$DP" ] || { echo "FAIL: $DP not built"; exit 1; }
-TMP=$(mktemp -d)
-CORE_PID=""
-cleanup() {
-  [ -n "$CORE_PID" ] && kill "$CORE_PID" 2>/dev/null && wait "$CORE_PID" 2>/dev/null
-  rm -rf "$TMP"
-}
-trap cleanup EXIT
-PASS=0
-FAIL=0
-ok() { PASS=$((PASS + 1)); echo "ok   $*"; }
-bad() { FAIL=$((FAIL + 1)); echo "FAIL $*"; }
-export PATH=/usr/bin:$PATH ROS_HOME="$TMP/ros" ROS_HOSTNAME=localhost
+# shellcheck source=ros_test_lib.sh
+source "$(dirname "$0")/ros_test_lib.sh"
 
 /usr/bin/python3 "$SRC/test/core/dataset/make_tiny_datasets.py" "$TMP/data" || { echo "FAIL: fixtures"; exit 1; }
 

@@ -71,7 +71,7 @@ struct Pipeline::Impl {
   bool have_odom_prev = false;
   Eigen::Vector3d p_vis_prev = Eigen::Vector3d::Zero();   // visual units, last VO position
   Eigen::Vector3d p_odom_prev = Eigen::Vector3d::Zero();  // m, last odom position
-  std::vector<Eigen::Vector3d> ground_pts;  // reused buffers
+  std::vector<Eigen::Vector3d> ground_pts;                // reused buffers
   std::vector<double> ground_w;
 
   // 3D edge points of the current frame in the vis frame for the ground-plane estimator.
@@ -80,10 +80,12 @@ struct Pipeline::Impl {
     ground_w.clear();
     const CameraModel& c = cam;
     for (const EdgePoint& p : edges.points) {
-      if (p.filtered || !(p.inv_depth > 0.f) || !(p.inv_depth_sigma > 0.f) || p.matches < 2) continue;
+      if (p.filtered || !(p.inv_depth > 0.f) || !(p.inv_depth_sigma > 0.f) || p.matches < 2)
+        continue;
       if (p.inv_depth_sigma > 0.3f * p.inv_depth) continue;
       const double z = 1.0 / p.inv_depth;
-      const Eigen::Vector3d X((p.pos_undist_px.x() - c.cx) / c.fx * z, (p.pos_undist_px.y() - c.cy) / c.fy * z, z);
+      const Eigen::Vector3d X((p.pos_undist_px.x() - c.cx) / c.fx * z,
+                              (p.pos_undist_px.y() - c.cy) / c.fy * z, z);
       ground_pts.push_back(T_vis_cam * X);
       const double rel = p.inv_depth_sigma / p.inv_depth;
       ground_w.push_back(1.0 / (0.01 + rel * rel));
@@ -96,7 +98,8 @@ Pipeline::~Pipeline() = default;
 
 bool Pipeline::setCamera(const CameraModel& cam, std::string* error) {
   if (!cam.valid()) {
-    if (error) *error = "invalid camera model (size, focal length or distortion not finite/positive)";
+    if (error)
+      *error = "invalid camera model (size, focal length or distortion not finite/positive)";
     return false;
   }
   const CameraModel& c = impl_->cam;
@@ -142,7 +145,8 @@ void Pipeline::rescale(double factor) {
 FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameResult* out) {
   Impl& m = *impl_;
   if (!m.have_cam) return FrameStatus::kSkippedNoCamera;
-  if (gray.empty() || gray.type() != CV_8UC1 || gray.cols != m.cam.width || gray.rows != m.cam.height)
+  if (gray.empty() || gray.type() != CV_8UC1 || gray.cols != m.cam.width ||
+      gray.rows != m.cam.height)
     return FrameStatus::kSkippedBadImage;
   if (!std::isfinite(stamp_s)) return FrameStatus::kSkippedBadImage;
   if (!std::isnan(m.last_stamp)) {
@@ -193,9 +197,11 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
   // IMU fusion: gravity, scale, ground.
   sw.restart();
   m.groundPoints(m.vo.edges(), T_vis_cam);
-  const ImuFusionState& st = m.fusion.update(stamp_s, T_vis_cam, tracked, &m.ground_pts, &m.ground_w);
+  const ImuFusionState& st =
+      m.fusion.update(stamp_s, T_vis_cam, tracked, &m.ground_pts, &m.ground_w);
   m.fusion.fill(out);
-  out->scale_imu = st.imu_scale.valid ? st.imu_scale.scale : std::numeric_limits<double>::quiet_NaN();
+  out->scale_imu =
+      st.imu_scale.valid ? st.imu_scale.scale : std::numeric_limits<double>::quiet_NaN();
   out->scale_imu_confidence = st.imu_scale.valid ? st.imu_scale.confidence : 0.0;
   out->scale_height = st.scale_from_height;
   out->scales_consistent = st.scales_consistent;

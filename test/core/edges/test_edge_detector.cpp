@@ -279,7 +279,8 @@ TEST(EdgeDetector, WireCandidateLabel) {
 // A wire a few metres away is a faint line narrower than a pixel: its anti-aliased
 // coverage is a single sub-pixel-wide ridge, which the DoG still splits into two
 // opposite-polarity zero crossings about one fine-scale sigma either side. Both polarities
-// (dark wire on sky, light wire on a dark facade), at 0.25-0.6 px width and low contrast (down to 20 grey levels x px).
+// (dark wire on sky, light wire on a dark facade), at 0.25-0.6 px width and low contrast (down to
+// 20 grey levels x px).
 TEST(EdgeDetector, SubpixelRidgeLabelledAsWireCandidate) {
   const int w = 240, h = 180;
   const double a = 80 * kPi / 180.0;
@@ -287,7 +288,8 @@ TEST(EdgeDetector, SubpixelRidgeLabelledAsWireCandidate) {
   struct Case {
     double width_px, bg, line;
   };
-  for (const Case c : {Case{0.6, 170, 90}, Case{0.4, 180, 60}, Case{0.3, 60, 200}, Case{0.25, 150, 70}}) {
+  for (const Case c :
+       {Case{0.6, 170, 90}, Case{0.4, 180, 60}, Case{0.3, 60, 200}, Case{0.25, 150, 70}}) {
     const cv::Mat img = toGray8(thinLine(w, h, a, d, c.width_px, c.bg, c.line), 2.0);
     EdgeDetector det;
     const EdgeMap m = detectSettled(det, img);
@@ -307,8 +309,9 @@ TEST(EdgeDetector, SubpixelRidgeLabelledAsWireCandidate) {
         off_cand += p.label == kLabelWireCandidate;
       }
     }
-    std::printf("ridge %.2f px, contrast %+.0f: %d points on the line, %d candidates in %zu chains\n",
-                c.width_px, c.line - c.bg, on, cand, cand_chains.size());
+    std::printf(
+        "ridge %.2f px, contrast %+.0f: %d points on the line, %d candidates in %zu chains\n",
+        c.width_px, c.line - c.bg, on, cand, cand_chains.size());
     ASSERT_GT(on, 150) << "width " << c.width_px;
     EXPECT_GE(cand, 0.9 * on) << "width " << c.width_px;
     EXPECT_EQ(off_cand, 0) << "width " << c.width_px;

@@ -108,8 +108,9 @@ Figures figures(const ImuRun& r) {
 TEST(PipelineImu, GravityAlignedOdomAndGyroPrior) {
   const ImuRun r = run(PipelineParams(), 4.0, [](double, std::vector<ImuSample>*) {});
   const Figures f = figures(r);
-  std::printf("frames %zu tracked %d with prior %d, gravity from %.2f s, max gravity error %.3f deg\n",
-              r.results.size(), f.tracked, f.with_prior, f.first_gravity_s, f.max_gravity_err_deg);
+  std::printf(
+      "frames %zu tracked %d with prior %d, gravity from %.2f s, max gravity error %.3f deg\n",
+      r.results.size(), f.tracked, f.with_prior, f.first_gravity_s, f.max_gravity_err_deg);
   ASSERT_EQ(r.processed, static_cast<int>(4.0 / kFrameDt));
   EXPECT_GE(f.tracked, r.processed - 3);
   EXPECT_GE(f.with_prior, r.processed - 3);  // every tracked frame had the gyro prior
@@ -162,9 +163,10 @@ TEST(PipelineImu, BadSamplesAreDroppedAndNeverBlock) {
       for (ImuSample& s : v) s.accel = Eigen::Vector3d(160.0, 160.0, 160.0);
   });
   const Figures f = figures(r);
-  std::printf("frames %zu tracked %d with prior %d, dropped %d of %d bad, max gravity error %.3f deg\n",
-              r.results.size(), f.tracked, f.with_prior, r.results.back().imu_samples_dropped, fed_bad,
-              f.max_gravity_err_deg);
+  std::printf(
+      "frames %zu tracked %d with prior %d, dropped %d of %d bad, max gravity error %.3f deg\n",
+      r.results.size(), f.tracked, f.with_prior, r.results.back().imu_samples_dropped, fed_bad,
+      f.max_gravity_err_deg);
   ASSERT_EQ(r.processed, static_cast<int>(4.0 / kFrameDt));  // every frame processed
   EXPECT_GE(f.tracked, r.processed - 5);
   EXPECT_GE(r.results.back().imu_samples_dropped, fed_bad * 2 / 3);  // NaN/Inf (+duplicates)
@@ -188,8 +190,8 @@ TEST(PipelineImu, ConstantClockOffsetIsCompensated) {
     for (ImuSample& s : *b) s.t += 0.35;
   });
   const Figures f = figures(r);
-  std::printf("offset: tracked %d with prior %d, max gravity error %.3f deg\n", f.tracked, f.with_prior,
-              f.max_gravity_err_deg);
+  std::printf("offset: tracked %d with prior %d, max gravity error %.3f deg\n", f.tracked,
+              f.with_prior, f.max_gravity_err_deg);
   // The newest samples arrive 0.35 s "late" on the camera clock: the prior needs them to
   // cover the frame interval, so it is used on most frames, never with shifted motion.
   EXPECT_GE(f.tracked, r.processed - 3);

@@ -12,21 +12,26 @@
 namespace twv {
 
 struct GeneralParams {
-  bool use_imu = true;               // fuse the IMU when samples arrive (never blocks without)
-  double max_time_gap_s = 1.0;       // s, a larger forward jump between frames resets
-  double camera_height_m = 1.3;      // m, nominal camera height above ground (scale fallback)
+  bool use_imu = true;                 // fuse the IMU when samples arrive (never blocks without)
+  double max_time_gap_s = 1.0;         // s, a larger forward jump between frames resets
+  double camera_height_m = 1.3;        // m, nominal camera height above ground (scale fallback)
   double camera_height_sigma_m = 0.1;  // m, how well that height is known (person, posture)
-  bool camera_height_scale = true;   // without IMU scale, fix the scale from the ground plane
-  double no_imu_warning_s = 1.0;     // s of frames without IMU data (use_imu on) before warning
+  bool camera_height_scale = true;     // without IMU scale, fix the scale from the ground plane
+  double no_imu_warning_s = 1.0;       // s of frames without IMU data (use_imu on) before warning
 
   template <class V>
   void visit(V& v) {
     v("use_imu", use_imu, "fuse the IMU when samples arrive; without samples runs visual-only");
     v("max_time_gap_s", max_time_gap_s, "s, a forward time jump larger than this resets tracking");
-    v("camera_height_m", camera_height_m, "m, nominal camera height above the ground (scale fallback without IMU)");
-    v("camera_height_sigma_m", camera_height_sigma_m, "m, uncertainty of camera_height_m (person, posture)");
-    v("camera_height_scale", camera_height_scale, "without an IMU scale, take the metric scale from the ground plane and camera_height_m (false: visual units)");
-    v("no_imu_warning_s", no_imu_warning_s, "s of frames without IMU samples (use_imu true) before a warning");
+    v("camera_height_m", camera_height_m,
+      "m, nominal camera height above the ground (scale fallback without IMU)");
+    v("camera_height_sigma_m", camera_height_sigma_m,
+      "m, uncertainty of camera_height_m (person, posture)");
+    v("camera_height_scale", camera_height_scale,
+      "without an IMU scale, take the metric scale from the ground plane and camera_height_m "
+      "(false: visual units)");
+    v("no_imu_warning_s", no_imu_warning_s,
+      "s of frames without IMU samples (use_imu true) before a warning");
   }
 };
 
@@ -36,25 +41,38 @@ struct GeneralParams {
 // triangulated over the longer keyframe baseline; every image still gets a full depth map
 // (propagated from the keyframe and updated with the keyframe -> image observation).
 struct VoParams {
-  double kf_max_translation_rel = 0.03;  // new keyframe when |t| x median inverse depth exceeds this
-  double kf_max_rotation_deg = 5.0;      // deg, new keyframe when the rotation from the keyframe exceeds this
-  double kf_min_quality = 0.45;          // new keyframe when the tracking quality falls below this
-  double kf_max_age_s = 3.0;             // s, new keyframe at least this often
-  int min_init_points = 150;          // edge points a frame needs to (re)initialise the map
-  double recover_window_s = 0.5;      // s, after a failure keep trying against the last good map this long
-  double extrapolate_window_s = 0.25; // s, while lost the pose follows the constant-velocity model this long, then holds
-  bool retry_without_prior = true;    // on failure retry tracking from zero motion before declaring loss
+  double kf_max_translation_rel =
+      0.03;  // new keyframe when |t| x median inverse depth exceeds this
+  double kf_max_rotation_deg =
+      5.0;  // deg, new keyframe when the rotation from the keyframe exceeds this
+  double kf_min_quality = 0.45;  // new keyframe when the tracking quality falls below this
+  double kf_max_age_s = 3.0;     // s, new keyframe at least this often
+  int min_init_points = 150;     // edge points a frame needs to (re)initialise the map
+  double recover_window_s =
+      0.5;  // s, after a failure keep trying against the last good map this long
+  double extrapolate_window_s =
+      0.25;  // s, while lost the pose follows the constant-velocity model this long, then holds
+  bool retry_without_prior =
+      true;  // on failure retry tracking from zero motion before declaring loss
 
   template <class V>
   void visit(V& v) {
-    v("kf_max_translation_rel", kf_max_translation_rel, "a new keyframe is taken when the translation from the keyframe x median inverse depth exceeds this");
-    v("kf_max_rotation_deg", kf_max_rotation_deg, "deg, a new keyframe is taken when the rotation from the keyframe exceeds this");
-    v("kf_min_quality", kf_min_quality, "0..1, a new keyframe is taken when the tracking quality falls below this");
+    v("kf_max_translation_rel", kf_max_translation_rel,
+      "a new keyframe is taken when the translation from the keyframe x median inverse depth "
+      "exceeds this");
+    v("kf_max_rotation_deg", kf_max_rotation_deg,
+      "deg, a new keyframe is taken when the rotation from the keyframe exceeds this");
+    v("kf_min_quality", kf_min_quality,
+      "0..1, a new keyframe is taken when the tracking quality falls below this");
     v("kf_max_age_s", kf_max_age_s, "s, a new keyframe is taken at least this often");
-    v("min_init_points", min_init_points, "edge points a frame needs to (re)initialise the depth map");
-    v("recover_window_s", recover_window_s, "s, after a tracking failure the last good map is tried this long before re-initialising");
-    v("extrapolate_window_s", extrapolate_window_s, "s, while lost the pose follows the constant-velocity model this long, then holds");
-    v("retry_without_prior", retry_without_prior, "on failure retry tracking from zero motion before declaring the frame lost");
+    v("min_init_points", min_init_points,
+      "edge points a frame needs to (re)initialise the depth map");
+    v("recover_window_s", recover_window_s,
+      "s, after a tracking failure the last good map is tried this long before re-initialising");
+    v("extrapolate_window_s", extrapolate_window_s,
+      "s, while lost the pose follows the constant-velocity model this long, then holds");
+    v("retry_without_prior", retry_without_prior,
+      "on failure retry tracking from zero motion before declaring the frame lost");
   }
 };
 

@@ -23,22 +23,22 @@ enum class ScaleSource : uint8_t { kNone = 0, kCameraHeight = 1, kImu = 2 };
 enum AlertLevel : uint8_t { kLevelTorso = 1, kLevelHead = 2 };
 
 struct WireAlertInfo {
-  uint32_t id = 0;            // persistent wire track id
+  uint32_t id = 0;  // persistent wire track id
   uint8_t level = kLevelTorso;
-  float distance_m = 0.f;     // along the walking direction to the corridor crossing
-  float bearing_rad = 0.f;    // closest hazardous point; + = user's left
-  float height_m = 0.f;       // above the estimated ground
+  float distance_m = 0.f;   // along the walking direction to the corridor crossing
+  float bearing_rad = 0.f;  // closest hazardous point; + = user's left
+  float height_m = 0.f;     // above the estimated ground
   float time_to_contact_s = std::numeric_limits<float>::infinity();
-  float confidence = 0.f;     // 0..1
+  float confidence = 0.f;                    // 0..1
   std::vector<Eigen::Vector3d> points_odom;  // polyline, m
 };
 
 struct WireTrack3D {
   uint32_t id = 0;
   std::vector<Eigen::Vector3d> points_odom;  // fitted curve samples, m
-  float height_m = 0.f;       // lowest point above ground, m
-  uint8_t level = 0;          // 0 none, kLevelTorso, kLevelHead
-  bool hazard = false;        // currently in the corridor at torso/head height
+  float height_m = 0.f;                      // lowest point above ground, m
+  uint8_t level = 0;                         // 0 none, kLevelTorso, kLevelHead
+  bool hazard = false;                       // currently in the corridor at torso/head height
   float confidence = 0.f;
 };
 
@@ -53,16 +53,16 @@ struct FrameResult {
 
   // Camera optical frame in odom (odom is gravity aligned once gravity is known).
   Eigen::Isometry3d T_odom_cam = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d v_odom_mps = Eigen::Vector3d::Zero();      // linear velocity in odom, m/s
-  Eigen::Vector3d w_cam_radps = Eigen::Vector3d::Zero();     // angular velocity in cam, rad/s
-  Eigen::Matrix<double, 6, 6> pose_cov = Eigen::Matrix<double, 6, 6>::Identity();   // [t, r] in odom
+  Eigen::Vector3d v_odom_mps = Eigen::Vector3d::Zero();   // linear velocity in odom, m/s
+  Eigen::Vector3d w_cam_radps = Eigen::Vector3d::Zero();  // angular velocity in cam, rad/s
+  Eigen::Matrix<double, 6, 6> pose_cov = Eigen::Matrix<double, 6, 6>::Identity();  // [t, r] in odom
   Eigen::Matrix<double, 6, 6> twist_cov = Eigen::Matrix<double, 6, 6>::Identity();  // [v, w]
 
   StageTimes times;
   int edge_points = 0, chains = 0, wire_candidate_points = 0;
   int tracked_points = 0, matched_points = 0;  // tracking: old points warped / inlier matches
-  int map_matched_points = 0;   // mapping: new points matched along the epipolar line
-  int depth_updates = 0;        // mapping: of which updated by a depth observation
+  int map_matched_points = 0;  // mapping: new points matched along the epipolar line
+  int depth_updates = 0;       // mapping: of which updated by a depth observation
   double median_inv_depth = std::numeric_limits<double>::quiet_NaN();  // 1/visual unit, of the map
   double tracking_rms_px = 0.0;  // px, RMS residual of the tracking inliers
   bool keyframe = false;         // this frame became the VO keyframe
