@@ -86,5 +86,5 @@ printf '%s\n' "${SAMPLES[@]}" | awk -v minutes="$MINUTES" '
     drift = (r[NR] - r[w]) / 1024.0
     mins = (t[NR] - t[w]) / 60.0
     printf "RSS after warm-up %.1f MB, at the end %.1f MB, max %.1f MB; drift %+.2f MB over %.1f min (%+.3f MB/min)\n",
-           r[w] / 1024.0, r[NR] / 1024.0, max / 1024.0, drift, mins, mins > 0 ? drift / mins : 0
+           r[w] / 1024.0, r[NR] / 1024.0, max / 1024.0, drift, mins, (mins > 0 ? drift / mins : 0)
   }'
