@@ -86,7 +86,8 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
   for (size_t j = 0; j < old_pts.size(); ++j) {
     const EdgePoint& p = old_pts[j];
     if (!validDepth(p)) continue;
-    const Eigen::Vector3d ray((p.pos_undist_px.x() - cx) / fx, (p.pos_undist_px.y() - cy) / fy, 1.0);
+    const Eigen::Vector3d ray((p.pos_undist_px.x() - cx) / fx, (p.pos_undist_px.y() - cy) / fy,
+                              1.0);
     const Eigen::Vector3d Rr = R * ray;
     const Eigen::Vector3d q = Rr + t * p.inv_depth;  // rho_old * point in cur frame
     if (q.z() < 1e-6) continue;
@@ -95,7 +96,9 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
     const double s = d * p.inv_depth_sigma;
     prop_rho_[j] = static_cast<float>(rho_c);
     prop_sigma_[j] = static_cast<float>(std::sqrt(s * s + pn * pn * rho_c * rho_c) + 1e-6);
-    const double ux = fx * q.x() / q.z() + cx, uy = fy * q.y() / q.z() + cy;
+    // + 0.5: pixel centres are at integer coordinates, a point goes to the nearest pixel
+    // (as in EdgeIndex), so that the points of a thinned edge fill distinct cells.
+    const double ux = fx * q.x() / q.z() + cx + 0.5, uy = fy * q.y() / q.z() + cy + 0.5;
     if (!(ux >= 0 && uy >= 0 && ux < W && uy < H)) continue;
     const int c = static_cast<int>(uy) * W + static_cast<int>(ux);
     int& slot = warp_grid_[c];
@@ -137,8 +140,8 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
     int jw = -1;
     for (int a = 0; a <= wr && jw < 0; ++a) {
       for (int sgn = (a == 0 ? 1 : -1); sgn <= 1; sgn += 2) {
-        const float x = p.pos_undist_px.x() + sgn * a * n.x();
-        const float y = p.pos_undist_px.y() + sgn * a * n.y();
+        const float x = p.pos_undist_px.x() + sgn * a * n.x() + 0.5f;
+        const float y = p.pos_undist_px.y() + sgn * a * n.y() + 0.5f;
         if (!(x >= 0.f && y >= 0.f && x < W && y < H)) continue;
         const int j = warp_grid_[static_cast<int>(y) * W + static_cast<int>(x)];
         if (j >= 0 && compatible(n, gn, j)) {
@@ -151,7 +154,8 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
     double sig_p = jw >= 0 ? prop_sigma_[jw] : wide_sigma;
 
     // Epipolar segment in prev for rho in [lo, hi].
-    const Eigen::Vector3d ray((p.pos_undist_px.x() - cx) / fx, (p.pos_undist_px.y() - cy) / fy, 1.0);
+    const Eigen::Vector3d ray((p.pos_undist_px.x() - cx) / fx, (p.pos_undist_px.y() - cy) / fy,
+                              1.0);
     const Eigen::Vector3d A = Rt * ray;
     double lo = std::max(rho_min, rho_p - params_.search_sigmas * sig_p);
     double hi = std::min(rho_max, rho_p + params_.search_sigmas * sig_p);
