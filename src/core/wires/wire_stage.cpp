@@ -110,6 +110,13 @@ double medianOf(std::vector<double> v) {
 
 double cosDeg(double deg) { return std::cos(deg * M_PI / 180.0); }
 
+double groundZ(const WireFrameInput& in, const WireParams& p) {
+  const double from_height = in.T_odom_cam.translation().z() - in.camera_height_m;
+  if (!std::isfinite(in.ground_z_m) || !(in.camera_height_m > 0.0)) return from_height;
+  return std::abs(in.ground_z_m - from_height) <= p.max_ground_disagreement_m ? in.ground_z_m
+                                                                              : from_height;
+}
+
 }  // namespace
 
 bool checkWireParams(const WireParams& p, std::string* error) {
@@ -141,6 +148,8 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   positive("ray_angle_sigma_rad", p.ray_angle_sigma_rad);
   positive("ray_window_s", p.ray_window_s);
   positive("depth_prior_rel", p.depth_prior_rel);
+  nonneg("min_alert_length_m", p.min_alert_length_m);
+  positive("max_ground_disagreement_m", p.max_ground_disagreement_m);
   if (e.tellp() == 0) {
     if (!(p.max_depth_m > p.min_depth_m))
       e << "wires/max_depth_m must exceed wires/min_depth_m";
@@ -1092,7 +1101,10 @@ struct WireStage::Impl {
         t.geo = HazardGeometry();
       } else {
         t.geo = evaluateHazard(t.curve, walk, ground_z, p);
-        if (t.alert.update(stamp, t.confirmed, t.observed_now && t.geo.hazard, t.geo, conf, p)) {
+        // Only a wire long enough to span the corridor may start an alert: short fragments
+        // (clutter, a piece of a facade line) are not a hazard the user can be told about.
+        const bool alertable = t.confirmed && t.curve.length() >= p.min_alert_length_m;
+        if (t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, conf, p)) {
           const HazardGeometry& g = t.alert.reported();
           WireAlertInfo a;
           a.id = t.id;
@@ -1162,8 +1174,11 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
         modelFrameFromUp(R_odom_cam * -Eigen::Vector3d::UnitY(), R_odom_cam.col(2));
   }
   m.up_cam = R_odom_cam.transpose() * m.R_odom_model_now.col(2);
-  m.ground_z = std::isfinite(in.ground_z_m) ? in.ground_z_m
-                                            : in.T_odom_cam.translation().z() - in.camera_height_m;
+  // Hazard heights are body-relative: the configured mount height below the camera is the
+  // ground under the user unless the ground estimate agrees with it. A ground plane fitted
+  // in the map's units is off by the map's scale error (monocular drift), and the head and
+  // torso bands are narrower than such an error.
+  m.ground_z = groundZ(in, m.params);
 
   for (Track& t : m.tracks) {
     t.hits <<= 1;

@@ -45,6 +45,7 @@ struct WalkOptions {
   double speed = kSpeed;
   double x0 = 0.0;
   uint32_t seed = 1;
+  double ground_z = 0.0;  // ground estimate handed to the stage (true ground: z = 0)
 };
 
 // Runs `frames` frames; scene_at(k) gives the scene of frame k and the index of the wire
@@ -72,7 +73,8 @@ std::vector<Frame> walk(int frames, const std::function<Scene(int, std::set<int>
     in.gravity_known = o.gravity;
     in.metric_scale = o.metric;
     in.scale_confidence = 0.9;
-    in.ground_z_m = 0.0;
+    in.ground_z_m = o.ground_z;
+    in.camera_height_m = kCamZ;
     in.v_odom_mps = Eigen::Vector3d(o.speed, 0, 0);
     stage.process(in, cam, map, &f.out);
     for (const EdgePoint& e : map.points) {
@@ -311,6 +313,55 @@ TEST(WireStage, HeightBandsAndCorridorDecideTheAlerts) {
       EXPECT_EQ(alerts, 0) << c.name;
     }
   }
+}
+
+// A ground estimate off by a monocular scale error (the camera 2.2 m or 0.7 m above it
+// instead of its 1.3 m mount height) must not move a head wire out of the head band: the
+// bands are body-relative, so the configured mount height wins over a disagreeing ground.
+TEST(WireStage, GroundEstimateDisagreeingWithMountHeightIsNotTrusted) {
+  for (double ground_z : {kCamZ - 2.2, kCamZ - 0.7, 0.2}) {
+    auto scene_at = [&](int, std::set<int>* wires) {
+      Scene s;
+      addBackground(&s);
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(catenary({4.5, -4, 2.0}, {4.5, 4, 2.0}, 0.1), true, true);
+      return s;
+    };
+    WalkOptions o;
+    o.ground_z = ground_z;
+    const auto log = walk(25, scene_at, o);
+    int alerts = 0;
+    for (const Frame& f : log)
+      for (const auto& a : f.out.alerts) {
+        ++alerts;
+        EXPECT_EQ(a.level, kLevelHead) << ground_z;
+        // Height above the ground actually used: 0.2 m is within the tolerance (trusted),
+        // the others fall back to the mount height.
+        const double expect_h = ground_z == 0.2 ? 1.9 - 0.2 : 1.9;
+        EXPECT_NEAR(a.height_m, expect_h, 0.2) << ground_z;
+      }
+    EXPECT_GE(alerts, 15) << ground_z;
+  }
+}
+
+// A short confirmed fragment at head height in the corridor (0.5 m of a wire seen end to
+// end, e.g. a piece of clutter) does not alert: a wire crossing the path spans the corridor.
+TEST(WireStage, ShortFragmentsDoNotAlert) {
+  auto scene_at = [&](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(catenary({4.5, -0.25, 1.9}, {4.5, 0.25, 1.9}, 0.0, 20), true, true);
+    return s;
+  };
+  const auto log = walk(25, scene_at);
+  for (const Frame& f : log) EXPECT_TRUE(f.out.alerts.empty());
+  WireParams p;
+  p.min_alert_length_m = 0.0;  // the same fragment alerts without the length gate
+  const auto log2 = walk(25, scene_at, WalkOptions(), p);
+  int alerts = 0;
+  for (const Frame& f : log2) alerts += static_cast<int>(f.out.alerts.size());
+  EXPECT_GT(alerts, 0);
 }
 
 // Ground-level lines that the 2D stage may well label thin-ridge candidates: tram rails

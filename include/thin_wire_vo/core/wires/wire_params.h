@@ -84,6 +84,10 @@ struct WireParams {
   int alert_window = 5;                // frames
   double alert_hold_s = 0.4;           // s, an alert outlives a loss of hazard geometry this long
   double min_alert_confidence = 0.2;   // 0..1
+  double min_alert_length_m =
+      1.0;  // m, fitted extent a track needs to start an alert (a path-crossing wire spans it)
+  double max_ground_disagreement_m =
+      0.3;  // m, ground estimate vs camera z - camera_height_m; beyond: use the latter
 
   template <class V>
   void visit(V& v) {
@@ -186,6 +190,12 @@ struct WireParams {
     v("alert_hold_s", alert_hold_s,
       "s, an alert outlives a loss of hazard geometry this long (no flicker)");
     v("min_alert_confidence", min_alert_confidence, "0..1, minimal confidence of an alert");
+    v("min_alert_length_m", min_alert_length_m,
+      "m, fitted 3D extent a wire track needs before it may start an alert (a wire crossing the "
+      "path spans the corridor; short fragments are clutter)");
+    v("max_ground_disagreement_m", max_ground_disagreement_m,
+      "m, a ground estimate farther than this from camera z - camera_height_m is not trusted "
+      "(scale or ground-plane error); heights then come from the configured camera height");
   }
 };
 

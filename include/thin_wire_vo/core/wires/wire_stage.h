@@ -47,7 +47,9 @@ struct WireFrameInput {
   double scale_confidence = 1.0;  // 0..1, multiplies the alert confidence
   double ground_z_m =
       std::numeric_limits<double>::quiet_NaN();  // ground height in odom under the camera
-  double camera_height_m = 1.3;  // m, fallback when ground_z_m is NaN: ground = camera z - this
+  // m, mount height: ground = camera z - this when ground_z_m is NaN or disagrees with it by
+  // more than WireParams::max_ground_disagreement_m.
+  double camera_height_m = 1.3;
   Eigen::Vector3d v_odom_mps = Eigen::Vector3d::Zero();  // walking velocity in odom, m/s
 };
 
