@@ -101,6 +101,17 @@ HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, do
   g.min_height_m = min_h;
   g.passed = any_band && !any_band_not_behind;
   if (best_contact < 0) return g;
+  // A line running along the path (wall edge, shelf, a wire ending in the corridor) is a
+  // hazard at its near end only while that end is ahead: once the user walks beside it, it
+  // would otherwise stay "0 m ahead" as long as it runs alongside. It counts as passed.
+  const double sin_cross = std::abs(curve.directionOdom().cross(wf.forward_odom).z());
+  const int ic = (ns > kSamples && samples[kSamples].band && samples[kSamples].ahead)
+                     ? kSamples
+                     : best_contact;
+  if (sin_cross < std::sin(p.min_crossing_angle_deg * M_PI / 180.0) && samples[ic].a <= 0.0) {
+    g.passed = true;
+    return g;
+  }
   // The crossing of the walking line is the contact point when it is at hazard height.
   if (ns > kSamples && samples[kSamples].band && samples[kSamples].ahead) best_contact = kSamples;
   const S& c = samples[best_contact];
@@ -126,6 +137,13 @@ bool AlertStateMachine::update(double stamp_s, bool confirmed, bool observed_haz
   history_ = (history_ << 1) | (observed_hazard ? 1u : 0u);
   if (geo.passed) {
     // Behind the user: end now, and ask for fresh evidence should it come ahead again.
+    active_ = false;
+    history_ = 0;
+    return false;
+  }
+  if (active_ && confidence < 0.5 * p.min_alert_confidence) {
+    // Evidence has faded (no recent hits, poor depth, clutter around it): a stale track's
+    // geometry is not told to the user (hysteresis: half the starting threshold).
     active_ = false;
     history_ = 0;
     return false;

@@ -149,6 +149,7 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   positive("ray_window_s", p.ray_window_s);
   positive("depth_prior_rel", p.depth_prior_rel);
   nonneg("min_alert_length_m", p.min_alert_length_m);
+  nonneg("min_crossing_angle_deg", p.min_crossing_angle_deg);
   positive("max_ground_disagreement_m", p.max_ground_disagreement_m);
   if (e.tellp() == 0) {
     if (!(p.max_depth_m > p.min_depth_m))

@@ -196,6 +196,10 @@ TEST(HazardGeometry, Corridor) {
   g = evaluateHazard(c, wf, 0.0, p);
   EXPECT_TRUE(g.hazard);
   EXPECT_NEAR(g.distance_m, 1.0, 1e-6);
+  // Walking on beside it (its near end behind, the rest alongside): passed, not "0 m ahead".
+  g = evaluateHazard(c, walkAlongX(3.0, 1.3, 1.4), 0.0, p);
+  EXPECT_FALSE(g.hazard);
+  EXPECT_TRUE(g.passed);
   // Oblique crossing (45 deg): distance to the crossing of the walking line.
   std::vector<Eigen::Vector3d> obl;
   for (int i = 0; i <= 40; ++i) obl.emplace_back(5.0 - 2.0 + 0.1 * i, -2.0 + 0.1 * i, 1.7);
@@ -278,6 +282,13 @@ TEST(AlertStateMachine, PersistenceHoldAndPassing) {
   // Passing the wire ends it at once.
   EXPECT_FALSE(c.update(t += dt, true, false, passed, 0.9, p));
   EXPECT_FALSE(c.active());
+  // Confidence fading below half the start threshold ends an active alert (hysteresis: just
+  // below the start threshold keeps it).
+  AlertStateMachine d;
+  for (int i = 0; i < 3; ++i) d.update(t += dt, true, true, haz, 0.9, p);
+  EXPECT_TRUE(d.active());
+  EXPECT_TRUE(d.update(t += dt, true, true, haz, 0.8 * p.min_alert_confidence, p));
+  EXPECT_FALSE(d.update(t += dt, true, true, haz, 0.4 * p.min_alert_confidence, p));
 }
 
 }  // namespace

@@ -79,11 +79,13 @@ struct WireParams {
   double walk_direction_tau_s =
       1.0;  // s, low-pass time constant of the walking velocity (gait sway)
   double max_alert_distance_m = 10.0;  // m, crossings farther ahead are not alerted yet
-  double passed_margin_m = 0.1;        // m, a crossing this far behind the camera is passed
-  int alert_start_hits = 3;            // hazardous observations in the last alert_window frames
-  int alert_window = 5;                // frames
-  double alert_hold_s = 0.4;           // s, an alert outlives a loss of hazard geometry this long
-  double min_alert_confidence = 0.2;   // 0..1
+  double min_crossing_angle_deg =
+      25.0;  // deg, wire vs walking direction; below: a line along the path, passed once beside it
+  double passed_margin_m = 0.1;       // m, a crossing this far behind the camera is passed
+  int alert_start_hits = 3;           // hazardous observations in the last alert_window frames
+  int alert_window = 5;               // frames
+  double alert_hold_s = 0.4;          // s, an alert outlives a loss of hazard geometry this long
+  double min_alert_confidence = 0.2;  // 0..1
   double min_alert_length_m =
       1.0;  // m, fitted extent a track needs to start an alert (a path-crossing wire spans it)
   double max_ground_disagreement_m =
@@ -182,6 +184,9 @@ struct WireParams {
       "s, low-pass time constant of the walking velocity");
     v("max_alert_distance_m", max_alert_distance_m,
       "m, corridor crossings farther ahead are not alerted");
+    v("min_crossing_angle_deg", min_crossing_angle_deg,
+      "deg, a wire closer than this to the walking direction runs along the path: it is a "
+      "hazard at its near end only while that end is ahead, passed once the user is beside it");
     v("passed_margin_m", passed_margin_m,
       "m, a crossing this far behind the camera counts as passed");
     v("alert_start_hits", alert_start_hits,
