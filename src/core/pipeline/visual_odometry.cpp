@@ -7,14 +7,17 @@
 #include "undistorter.h"
 
 namespace twv {
-
 // Per frame: input hygiene -> edges -> undistorted points + index -> tracking against the
 // keyframe -> mapping keyframe -> image -> keyframe decision -> pose bookkeeping.
 // IMU fusion and wires are added on top by Pipeline.
 struct VisualOdometry::Impl {
   explicit Impl(const PipelineParams& p)
-      : params(p), detector(p.edges), tracker(p.tracking), mapper(p.mapping), boot(p.bootstrap) {
-    carried_inv_depth = p.mapping.init_inv_depth;
+      : params(p),
+        detector(params.edges),
+        tracker(params.tracking),
+        mapper(params.mapping),
+        boot(params.bootstrap) {
+    carried_inv_depth = params.mapping.init_inv_depth;
   }
   PipelineParams params;
   CameraModel cam;
@@ -26,11 +29,11 @@ struct VisualOdometry::Impl {
   Eigen::Isometry3d T_odom_boot = Eigen::Isometry3d::Identity();  // bootstrap keyframe pose
   Undistorter undistorter;
 
-  VoFrame ref;   // keyframe: the frame with depth that the next image is tracked against
-  VoFrame work;  // the new frame (swapped into ref when it becomes the keyframe)
+  VoFrame ref;            // keyframe: the frame with depth that the next image is tracked against
+  VoFrame work;           // the new frame (swapped into ref when it becomes the keyframe)
   VoFrame* last = &work;  // frame of the last processed image (edges())
   bool have_ref = false;
-  bool ever_tracked = false;    // since the last reset: kLost vs kInit
+  bool ever_tracked = false;  // since the last reset: kLost vs kInit
   Eigen::Isometry3d T_odom_ref = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_odom_last = Eigen::Isometry3d::Identity();
   double last_out_stamp = std::numeric_limits<double>::quiet_NaN();
@@ -43,10 +46,9 @@ struct VisualOdometry::Impl {
   double last_tracked_stamp = 0.0;
   Matrix6d pose_cov = Matrix6d::Zero();      // [t, r] in odom, of the last output pose
   Matrix6d pose_cov_ref = Matrix6d::Zero();  // same, of the keyframe
-  double carried_inv_depth;               // median inverse depth carried across re-inits
+  double carried_inv_depth;                  // median inverse depth carried across re-inits
   RotationPrior prior;
   bool have_prior = false;
-
 
   void forgetVo() {
     have_ref = false;
@@ -226,11 +228,13 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
       out->state = TrackState::kTracking;
       tracked = true;
       // Keyframe decision.
-      const double rho_kf = m.carried_inv_depth > 0 ? m.carried_inv_depth : m.params.mapping.init_inv_depth;
+      const double rho_kf =
+          m.carried_inv_depth > 0 ? m.carried_inv_depth : m.params.mapping.init_inv_depth;
       const VoParams& vp = m.params.vo;
-      const bool new_kf = T_cur_kf.translation().norm() * rho_kf > vp.kf_max_translation_rel ||
-                          rotationAngle(T_cur_kf.linear()) > vp.kf_max_rotation_deg * M_PI / 180.0 ||
-                          tr.quality < vp.kf_min_quality || dt > vp.kf_max_age_s || bootstrapped;
+      const bool new_kf =
+          T_cur_kf.translation().norm() * rho_kf > vp.kf_max_translation_rel ||
+          rotationAngle(T_cur_kf.linear()) > vp.kf_max_rotation_deg * M_PI / 180.0 ||
+          tr.quality < vp.kf_min_quality || dt > vp.kf_max_age_s || bootstrapped;
       if (new_kf) {
         if (ms.median_inv_depth > 0) m.carried_inv_depth = ms.median_inv_depth;
         std::swap(m.ref, m.work);
@@ -293,7 +297,8 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
   if (out->keyframe) m.pose_cov_ref = m.pose_cov;
   out->pose_cov = m.pose_cov;
   m.last_out_stamp = stamp_s;
-  out->median_inv_depth = m.have_ref ? m.carried_inv_depth : std::numeric_limits<double>::quiet_NaN();
+  out->median_inv_depth =
+      m.have_ref ? m.carried_inv_depth : std::numeric_limits<double>::quiet_NaN();
   out->times.total = total.ms();
 }
 
