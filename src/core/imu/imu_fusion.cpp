@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "thin_wire_vo/core/common/lie.h"
 
@@ -79,12 +80,31 @@ bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
   }
   const Eigen::Vector3d up_vis = R_vis_cam * T_cam_imu_.linear() * up_imu;
   st_.R_odom_vis = gravityAlignedRotation(up_vis);
+  up_imu_ = up_imu.normalized();
+  attitude_ok_ = true;
+  have_c_ = false;
   st_.gravity_known = true;
   st_.gravity_from_still = g.from_still;
   // The ground filter and the scale trajectory were in the unaligned frame.
   ground_.reset();
   scale_.breakTrajectory();
   return true;
+}
+
+void ImuFusion::trackUp(const ImuDelta& d) {
+  // Gyro: "up" (fixed in the world) seen from the IMU frame at the end of the interval.
+  up_imu_ = (d.dR.transpose() * up_imu_).normalized();
+  if (!(ip_.gravity_track_s > 0.0) || !(d.dt_s > 0.0) || d.accel_saturated > 0) return;
+  // Accelerometer: the mean specific force points up on average (walking accelerations
+  // average out over strides); a complementary filter with time constant gravity_track_s
+  // removes the slow gyro drift. Intervals far from 1 g count less.
+  Eigen::Vector3d f = d.dR.transpose() * d.dv / d.dt_s;
+  if (st_.imu_scale.valid) f -= st_.imu_scale.accel_bias;
+  const double fn = f.norm();
+  if (!(fn > 0.5 * ip_.gravity_mps2) || !(fn < 1.5 * ip_.gravity_mps2)) return;
+  const double e = (fn - ip_.gravity_mps2) / 2.0;
+  const double k = std::min(1.0, d.dt_s / ip_.gravity_track_s / (1.0 + e * e));
+  up_imu_ = (up_imu_ + k * (f / fn - up_imu_)).normalized();
 }
 
 const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis_cam, bool ok,
@@ -150,12 +170,43 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     }
   }
 
-  // Gravity alignment of this VO frame, then the metric scale.
-  if (init_.initialised() && !st_.gravity_known && ok) alignGravity(t, T_vis_cam.linear());
+  // Gravity alignment of this VO frame, then "up" tracked by the IMU (the VO's rotation
+  // drifts in tilt; odom stays gravity-aligned), then the metric scale.
+  bool aligned_now = false;
+  if (init_.initialised() && !st_.gravity_known && ok)
+    aligned_now = alignGravity(t, T_vis_cam.linear());
+  if (st_.gravity_known && attitude_ok_ && !aligned_now) {
+    if (have_interval && d.valid() && d.gyro_saturated == 0) {
+      trackUp(d);
+    } else if (ok && prev_ok_ && have_prev_) {
+      // IMU gap: carry "up" with the visual rotation.
+      const Eigen::Matrix3d R_vis = T_vis_cam_prev_.linear().transpose() * T_vis_cam.linear();
+      up_imu_ = (R_ci.transpose() * R_vis.transpose() * R_ci * up_imu_).normalized();
+    } else {
+      attitude_ok_ = false;  // neither IMU nor vision: keep R_odom_vis as it is
+    }
+  }
+  if (st_.gravity_known && attitude_ok_ && ok && ip_.gravity_track_s > 0.0) {
+    // Smallest rotation of odom that puts the IMU's "up" on odom z (yaw untouched).
+    const Eigen::Vector3d u = st_.R_odom_vis * T_vis_cam.linear() * R_ci * up_imu_;
+    st_.R_odom_vis =
+        Eigen::Quaterniond::FromTwoVectors(u, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+        st_.R_odom_vis;
+  }
+  // Camera position in odom (visual units) integrated from the VO increments, so that a tilt
+  // correction of R_odom_vis does not move the past (the pipeline integrates odom the same way).
+  if (ok) {
+    const Eigen::Vector3d p = T_vis_cam.translation();
+    if (have_c_ && prev_ok_ && have_prev_)
+      c_odom_ += st_.R_odom_vis * (p - T_vis_cam_prev_.translation());
+    else
+      c_odom_ = st_.R_odom_vis * p;
+    have_c_ = true;
+    st_.camera_odom_vis = c_odom_;
+  }
   if (st_.gravity_known && ok) {
-    const Eigen::Vector3d p_odom = st_.R_odom_vis * T_vis_cam.translation();
     const Eigen::Matrix3d R_odom_cam = st_.R_odom_vis * T_vis_cam.linear();
-    scale_.addFrame(t, p_odom, R_odom_cam, (prev_ok_ && have_interval) ? d : ImuDelta());
+    scale_.addFrame(t, c_odom_, R_odom_cam, (prev_ok_ && have_interval) ? d : ImuDelta());
   } else if (!ok) {
     scale_.breakTrajectory();
   }
@@ -174,8 +225,10 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     ground_.setParams(gp);
     std::vector<Eigen::Vector3d> pts;
     pts.reserve(points_vis->size());
-    for (const auto& p : *points_vis) pts.push_back(R * p);
-    const Eigen::Vector3d cam = R * T_vis_cam.translation();
+    // Points relative to the camera, placed at its integrated odom position.
+    const Eigen::Vector3d cam =
+        st_.gravity_known ? c_odom_ : Eigen::Vector3d(R * T_vis_cam.translation());
+    for (const auto& p : *points_vis) pts.push_back(cam + R * (p - T_vis_cam.translation()));
     st_.ground = ground_.update(t, pts, cam, weights, up);
     if (!st_.gravity_known && st_.ground.valid && st_.ground.inliers > 0 &&
         st_.ground.confidence > 0.5)
@@ -221,7 +274,11 @@ void ImuFusion::chooseScale() {
       st_.warning += buf;
     }
   }
-  if (is.valid && is.confidence >= 0.3) {
+  // The accelerometer measures the scale of the VO's translation; the camera height measures
+  // the scale of its depths near the feet, which a monocular VO gets wrong in its own way (new
+  // near points start at the median depth and leave the view before converging). A valid IMU
+  // scale that disagrees with the height cue wins even at low confidence.
+  if (is.valid && (is.confidence >= 0.3 || !have_h || !st_.scales_consistent)) {
     st_.scale_source = ScaleSource::kImu;
     st_.scale = is.scale;
     st_.scale_confidence = is.confidence;
@@ -247,6 +304,7 @@ void ImuFusion::resetVisual() {
   have_first_frame_ = false;
   t_last_imu_seen_cam_ = -1e300;
   up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
+  have_c_ = false;
 }
 
 void ImuFusion::rescaleVisual(double factor) {
@@ -257,6 +315,8 @@ void ImuFusion::rescaleVisual(double factor) {
   st_.imu_scale = scale_.estimate();
   st_.ground = ground_.current();
   T_vis_cam_prev_.translation() *= factor;
+  c_odom_ *= factor;
+  st_.camera_odom_vis = c_odom_;
   chooseScale();
 }
 
@@ -271,6 +331,7 @@ void ImuFusion::reset() {
   last_still_update_imu_ = -1e300;
   t_last_imu_seen_cam_ = -1e300;
   up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
+  attitude_ok_ = have_c_ = false;
 }
 
 void ImuFusion::fill(FrameResult* out) const {

@@ -175,6 +175,9 @@ TEST(ImuInit, GravityAlignedRotationKeepsHeading) {
 TEST(ImuInit, BiasTrackingFromVisualRotations) {
   ImuParams p;
   p.buffer_duration_s = 60.0;  // the whole run is buffered up front
+  // An accurate VO (the default trusts visual rotations less: monocular drift leaks into the
+  // bias and from there into the up direction).
+  p.visual_rotation_sigma_rad = 0.002;
   const Motion m = walking(0.01);
   ImuNoise n;
   n.gyro_sigma = 0.005;

@@ -36,7 +36,8 @@ struct ImuFusionState {
   bool gravity_known = false;
   bool gravity_from_still = false;
   // Rotation from the VO frame (first camera frame) to the gravity-aligned odom (x forward =
-  // first camera heading, z up). Identity until gravity is known; fixed afterwards.
+  // first camera heading, z up). Identity until gravity is known; afterwards its tilt follows
+  // the IMU's "up" every frame (the VO's rotation drifts), its yaw stays.
   Eigen::Matrix3d R_odom_vis = Eigen::Matrix3d::Identity();
   Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();
   double gyro_bias_sigma_radps = 0.0;
@@ -54,6 +55,9 @@ struct ImuFusionState {
   double scale_confidence = 0.0;
   double camera_height_m = std::numeric_limits<double>::quiet_NaN();  // with the scale in use
   double ground_height_m = std::numeric_limits<double>::quiet_NaN();  // odom z of the ground, m
+  // Camera position in odom, visual units, integrated from the VO increments (R_odom_vis of
+  // each frame), the frame of the ground estimate and of the scale estimator.
+  Eigen::Vector3d camera_odom_vis = Eigen::Vector3d::Zero();
 
   ImuBufferStats buffer;
   std::string warning;  // empty when all is well; one line otherwise
@@ -106,6 +110,7 @@ class ImuFusion {
 
  private:
   bool alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam);
+  void trackUp(const ImuDelta& d);
   void chooseScale();
   Eigen::Vector3d gyroBias() const;
 
@@ -130,6 +135,12 @@ class ImuFusion {
   double last_still_update_imu_ = -1e300;
   double t_last_imu_seen_cam_ = -1e300;
   Eigen::Vector3d up_vis_guess_ = Eigen::Vector3d(0, -1, 0);  // without gravity: camera -y
+  // "up" in the IMU frame at the last frame (gyro-propagated, accelerometer-corrected).
+  Eigen::Vector3d up_imu_ = Eigen::Vector3d::UnitZ();
+  bool attitude_ok_ = false;
+  // Camera position in odom (visual units), integrated from the VO increments.
+  Eigen::Vector3d c_odom_ = Eigen::Vector3d::Zero();
+  bool have_c_ = false;
 };
 
 }  // namespace twv

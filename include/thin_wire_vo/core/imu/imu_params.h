@@ -29,18 +29,19 @@ struct ImuParams {
   double still_max_gyro_radps = 0.1;   // rad/s, max |mean gyro| (bias) accepted when still
   double still_accel_norm_tol_mps2 = 0.8;  // m/s^2, | |mean accel| - gravity | when still
   double gravity_mps2 = 9.80665;           // m/s^2, magnitude of gravity
-  double init_timeout_s = 3.0;             // s of data without stillness before a moving init
+  double gravity_track_s = 30.0;  // s, accelerometer correction of "up" (0: fixed after init)
+  double init_timeout_s = 3.0;    // s of data without stillness before a moving init
   // Gyro bias tracking (3-state Kalman filter).
   double gyro_bias_sigma_radps = 0.02;  // rad/s, prior sigma of the bias without a still period
   double gyro_bias_walk_radps_sqrts = 2e-4;  // rad/s/sqrt(s), bias random walk
   double gyro_noise_radps = 0.01;            // rad/s, per-sample gyro noise (still updates)
-  double visual_rotation_sigma_rad = 0.002;  // rad, noise of one frame-to-frame visual rotation
+  double visual_rotation_sigma_rad = 0.004;  // rad, noise of one frame-to-frame visual rotation
   double bias_outlier_rad = 0.035;           // rad, larger gyro-vs-visual disagreement is ignored
   // Metric scale (exponentially forgetting least squares over velocity-difference triplets).
   double scale_span_min_s = 0.15;          // s, shortest span of a triplet
   double scale_span_max_s = 0.6;           // s, longest span of a triplet
   int scale_span_count = 3;                // spans, geometrically spaced in [min, max]
-  double scale_forget_s = 15.0;            // s of excited motion, forgetting time constant
+  double scale_forget_s = 8.0;             // s of excited motion, forgetting time constant
   double scale_meas_sigma_mps2 = 0.15;     // m/s^2, assumed noise of one triplet equation
   double scale_min_excitation_mps2 = 0.3;  // m/s^2, rms linear acceleration for full confidence
   double scale_target_rel_sigma = 0.03;    // relative sigma of the scale counted as converged
@@ -87,6 +88,9 @@ struct ImuParams {
     v("still_accel_norm_tol_mps2", still_accel_norm_tol_mps2,
       "m/s^2, max difference of the mean accel norm from gravity when still");
     v("gravity_mps2", gravity_mps2, "m/s^2, magnitude of gravity");
+    v("gravity_track_s", gravity_track_s,
+      "s, time constant of the accelerometer correction of the gyro-tracked up direction; odom "
+      "tilt follows it every frame (0: odom fixed at the initial alignment)");
     v("init_timeout_s", init_timeout_s,
       "s of IMU data without a still period before gravity is initialised while moving");
     v("gyro_bias_sigma_radps", gyro_bias_sigma_radps,
