@@ -112,16 +112,17 @@ imu:
   still_max_gyro_radps: 0.1  # rad/s, max mean gyro magnitude (bias) of a still window
   still_accel_norm_tol_mps2: 0.8  # m/s^2, max difference of the mean accel norm from gravity when still
   gravity_mps2: 9.80665  # m/s^2, magnitude of gravity
+  gravity_track_s: 30  # s, time constant of the accelerometer correction of the gyro-tracked up direction; odom tilt follows it every frame (0: odom fixed at the initial alignment)
   init_timeout_s: 3  # s of IMU data without a still period before gravity is initialised while moving
   gyro_bias_sigma_radps: 0.02  # rad/s, prior sigma of the gyro bias when initialised while moving
   gyro_bias_walk_radps_sqrts: 0.0002  # rad/s/sqrt(s), gyro bias random walk of the bias tracker
   gyro_noise_radps: 0.01  # rad/s, per-sample gyro noise (weight of still-period bias updates)
-  visual_rotation_sigma_rad: 0.002  # rad, noise of a frame-to-frame visual rotation (bias tracking)
+  visual_rotation_sigma_rad: 0.004  # rad, noise of a frame-to-frame visual rotation (bias tracking)
   bias_outlier_rad: 0.035  # rad, gyro-vs-visual rotation disagreements above this are ignored
   scale_span_min_s: 0.15  # s, shortest span of the velocity-difference triplets of the scale estimator
   scale_span_max_s: 0.6  # s, longest span of the velocity-difference triplets
   scale_span_count: 3  # number of spans, geometrically spaced between min and max
-  scale_forget_s: 15  # s of excited motion, time constant of the scale estimator's forgetting
+  scale_forget_s: 8  # s of excited motion, time constant of the scale estimator's forgetting
   scale_meas_sigma_mps2: 0.15  # m/s^2, assumed noise of one triplet equation
   scale_min_excitation_mps2: 0.3  # m/s^2, rms linear acceleration needed for full scale confidence
   scale_target_rel_sigma: 0.03  # relative scale sigma below which the scale counts as converged
@@ -199,8 +200,11 @@ wires:
   min_walk_speed_mps: 0.2  # m/s, below it the camera heading gives the walking direction
   walk_direction_tau_s: 1  # s, low-pass time constant of the walking velocity
   max_alert_distance_m: 10  # m, corridor crossings farther ahead are not alerted
+  min_crossing_angle_deg: 25  # deg, a wire closer than this to the walking direction runs along the path: it is a hazard at its near end only while that end is ahead, passed once the user is beside it
   passed_margin_m: 0.1  # m, a crossing this far behind the camera counts as passed
   alert_start_hits: 3  # hazardous observations in the last alert_window frames that start an alert
   alert_window: 5  # frames of the alert start window
   alert_hold_s: 0.4  # s, an alert outlives a loss of hazard geometry this long (no flicker)
   min_alert_confidence: 0.2  # 0..1, minimal confidence of an alert
+  min_alert_length_m: 1  # m, fitted 3D extent a wire track needs before it may start an alert (a wire crossing the path spans the corridor; short fragments are clutter)
+  max_ground_disagreement_m: 0.3  # m, a ground estimate farther than this from camera z - camera_height_m is not trusted (scale or ground-plane error); heights then come from the configured camera height

@@ -248,7 +248,15 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
   win.inv_depth_scale = 1.0 / s;
   win.metric_scale = out->scale_source != ScaleSource::kNone;
   win.scale_confidence = st.scale_confidence;
-  win.ground_z_m = st.ground_height_m;
+  // Ground under the camera in this odom: the camera height (metric, current scale) below
+  // the integrated camera position. The fusion's own ground z lives on its visual-unit
+  // trajectory times the current scale, which drifts away from the integrated odom z when
+  // the scale moves.
+  const double ground_z = std::isfinite(st.camera_height_m)
+                              ? T_odom_cam.translation().z() - st.camera_height_m
+                              : st.ground_height_m;
+  out->ground_height_m = ground_z;
+  win.ground_z_m = ground_z;
   win.camera_height_m = m.params.general.camera_height_m;
   win.v_odom_mps = out->v_odom_mps;
   WireFrameOutput wout;
