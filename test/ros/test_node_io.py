@@ -195,8 +195,10 @@ class NodeIoTest(unittest.TestCase):
         while imu_pub.get_num_connections() == 0 and time.time() - t0 < 5:
             time.sleep(0.05)
         self.d.clear_diag()
-        # 100 Hz IMU with frames at 20 Hz, until diagnostics report OK (or 8 s)
-        t_imu = type(self).t
+        # 100 Hz IMU with frames at 20 Hz, until diagnostics report OK (or 8 s). The IMU runs
+        # a little ahead of the images, as drivers do: the pipeline needs samples covering each
+        # frame interval, else it runs visual-only and warns.
+        t_imu = type(self).t + 0.06
         s, k, t0 = None, 0, time.time()
         while s is None and time.time() - t0 < 8.0:
             m = Imu()
@@ -214,7 +216,7 @@ class NodeIoTest(unittest.TestCase):
                           int(kv(d, "imu samples received")) >= 100), None)
         self.assertIsNotNone(s, "diagnostics should be OK while IMU samples arrive")
         self.assertLessEqual(int(kv(s, "imu samples received")), k)
-        self.assertEqual(kv(s, "imu -> camera rotation"), "tf imu_link -> " + CAM_FRAME)
+        self.assertEqual(kv(s, "imu -> camera extrinsic"), "tf imu_link -> " + CAM_FRAME)
 
     def test_09_on_demand_outputs(self):
         """~debug_image, ~markers, ~path, ~wires are built only with subscribers."""

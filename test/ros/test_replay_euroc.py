@@ -100,8 +100,8 @@ class ReplayEurocTest(unittest.TestCase):
         d = None
         while time.time() - t1 < 5 and d is None:
             with lock:
-                d = next((s for s in reversed(diag) if kv(s, "imu -> camera rotation")
-                          and kv(s, "imu -> camera rotation").startswith("tf ")), None)
+                d = next((s for s in reversed(diag) if kv(s, "imu -> camera extrinsic")
+                          and kv(s, "imu -> camera extrinsic").startswith("tf ")), None)
             time.sleep(0.1)
         self.assertIsNotNone(d, "IMU rotation should come from the player's /tf_static")
         self.assertGreater(int(kv(d, "imu samples received")), 0.8 * 200 * min(DURATION_S, 4.7))
