@@ -97,7 +97,7 @@ imu:
   time_offset_s: 0  # s, IMU clock minus camera clock: t_imu = t_cam + offset
   gap_threshold_s: 0.1  # s, a larger spacing between IMU samples makes the frame interval invalid (visual-only)
   max_extrapolation_s: 0.02  # s, the first/last IMU sample is held this far beyond the data
-  duplicate_tolerance_s: 1e-06  # s, a sample this close to a stored stamp is a duplicate and dropped
+  duplicate_tolerance_s: 1.0e-06  # s, a sample this close to a stored stamp is a duplicate and dropped
   buffer_duration_s: 20  # s of IMU samples kept in memory
   buffer_max_samples: 20000  # samples, hard cap of the IMU buffer
   gyro_saturation_radps: 34.9  # rad/s, a gyro axis at or above this magnitude is saturated

@@ -44,6 +44,17 @@ struct Namer {
   void operator()(const char* name, T&, const char*) { names->push_back(name); }
 };
 
+// A double as YAML 1.1 readers (PyYAML, hence rosparam) take it as a float: they need a
+// '.' in the mantissa of the exponent form ("1e-06" would be read as a string).
+std::string yamlFloat(double v) {
+  std::ostringstream o;
+  o << v;
+  std::string s = o.str();
+  const auto e = s.find_first_of("eE");
+  if (e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
+  return s;
+}
+
 struct Dumper {
   std::ostringstream os;
   std::string group;
@@ -61,6 +72,8 @@ struct Dumper {
       os << (field ? "true" : "false");
     else if constexpr (std::is_same_v<T, std::string>)
       os << '"' << field << '"';
+    else if constexpr (std::is_floating_point_v<T>)
+      os << yamlFloat(field);
     else
       os << field;
     os << "  # " << doc << "\n";

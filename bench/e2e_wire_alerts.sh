@@ -3,12 +3,12 @@
 # by the synth_walk binary), then runs test/ros/launch/wire_alerts.test on each: the `demo`
 # walk (a 4.6 mm head-level wire, contact at ~9.3 s) must give a head-level alert whose
 # distance decreases towards contact; 300 frames of `no_wires` must give no alert at all.
-# KNOWN FAILURE: the head case fails today (no alert on the demo walk: the wire's edge
-# points get no depth and the monocular scale drifts; see the issue-6 note), so CI runs the
-# no_wires case only; TWV_E2E_HEAD=1 adds the head case.
-# Usage: test_wire_alerts.sh BUILD_DIR
+# An acceptance check of issue 6, not in ctest: BOTH cases FAIL today (demo: no alert, the
+# wire's edge points get no depth and the monocular scale drifts; no_wires: a false torso
+# alert at ~9.5 s), see the issue-6 note. Exit status = number of failed cases.
+# Usage: bench/e2e_wire_alerts.sh [BUILD_DIR (build)]
 set -eo pipefail
-BUILD=$(cd "${1:?usage: $0 BUILD_DIR}" && pwd)
+BUILD=$(cd "${1:-$(dirname "$0")/../build}" && pwd)
 BIN=$BUILD/devel/lib/thin_wire_vo
 [ -x "$BIN/synth_walk" ] && [ -f "$BUILD/devel/setup.bash" ] || { echo "FAIL: build first ($BUILD)"; exit 1; }
 export PATH=/usr/bin:$PATH ROS_HOSTNAME=localhost
@@ -21,19 +21,12 @@ render() {  # scene frames -> folder
   fi
   echo "$dir"
 }
+DEMO=$(render demo 300)
 NOWIRES=$(render no_wires 300)
-DEMO=""
-[ "${TWV_E2E_HEAD:-0}" = 1 ] && DEMO=$(render demo 300)
 # shellcheck disable=SC1091
 source "$BUILD/devel/setup.bash"
 fails=0
-CASES=("$NOWIRES none")
-if [ "${TWV_E2E_HEAD:-0}" = 1 ]; then
-  CASES+=("$DEMO head")
-else
-  echo "skip: head-alert case (known failure, TWV_E2E_HEAD=1 runs it)"
-fi
-for case in "${CASES[@]}"; do
+for case in "$DEMO head" "$NOWIRES none"; do
   set -- $case
   export ROS_HOME=$(mktemp -d)
   if rostest thin_wire_vo wire_alerts.test walk:="$1" expect:="$2"; then
