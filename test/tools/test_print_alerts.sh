@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# scripts/print_alerts.py (the integrators' example subscriber, used by the demo): on a
+# private roscore, a scripted alert sequence gives the spoken-style sentences: a new wire at
+# once ("WIRE ahead - torso height - 5.2 m - 4.0 s, to the right"), again after each ~1 m of
+# approach, "wire N clear" when it disappears, and "detector STALLED" when alerts stop.
+# usage: test_print_alerts.sh BUILD_DIR
+set -uo pipefail
+BUILD=${1:?usage: test_print_alerts.sh BUILD_DIR}
+BUILD=$(cd "$BUILD" && pwd)
+SRC="$(cd "$(dirname "$0")/../.." && pwd)"
+# shellcheck source=ros_test_lib.sh
+source "$(dirname "$0")/ros_test_lib.sh"
+ros_env
+PORT=$((12000 + RANDOM % 500))
+export ROS_MASTER_URI=http://localhost:$PORT
+roscore -p "$PORT" > "$TMP/core.log" 2>&1 &
+CORE_PID=$!
+for _ in $(seq 50); do rostopic list > /dev/null 2>&1 && break; sleep 0.2; done
+
+cat > "$TMP/pub.py" <<'PY'
+import time, rospy
+from thin_wire_vo.msg import WireAlert, WireAlertArray
+rospy.init_node("alert_script", anonymous=True)
+pub = rospy.Publisher("/thin_wire_vo/alerts", WireAlertArray, queue_size=100)
+t_end = time.time() + 10
+while pub.get_num_connections() == 0 and time.time() < t_end:
+    time.sleep(0.05)
+time.sleep(0.3)
+for k in range(60):  # 3 s at 20 Hz: torso wire on the right approaching from 5.2 m at 1.3 m/s
+    m = WireAlertArray()
+    m.header.stamp = rospy.Time.from_sec(100.0 + 0.05 * k)
+    if k < 40:
+        a = WireAlert(); a.id = 4; a.level = WireAlert.LEVEL_TORSO; a.bearing = -0.3
+        a.distance = 5.2 - 1.3 * 0.05 * k; a.time_to_contact = a.distance / 1.3
+        a.height = 1.2; a.confidence = 0.8
+        m.alerts.append(a)
+    pub.publish(m)
+    time.sleep(0.05)
+time.sleep(1.8)  # then silence: the printer must report the stall
+PY
+/usr/bin/python3 "$SRC/scripts/print_alerts.py" /thin_wire_vo/alerts > "$TMP/out.txt" 2>&1 &
+NODE_PID=$!
+sleep 1.5
+/usr/bin/python3 "$TMP/pub.py" > "$TMP/pub.log" 2>&1 || bad "publisher: $(tail -3 "$TMP/pub.log")"
+kill -INT "$NODE_PID" 2>/dev/null; wait "$NODE_PID" 2>/dev/null; NODE_PID=""
+cat "$TMP/out.txt"
+FIRST=$(grep -m1 "WIRE ahead" "$TMP/out.txt" || true)
+echo "$FIRST" | grep -q "WIRE ahead - torso height - 5.2 m - 4.0 s, to the right" \
+  && ok "first sentence: $FIRST" || bad "first sentence '$FIRST'"
+N=$(grep -c "WIRE ahead" "$TMP/out.txt")
+# 5.2 m -> 2.73 m: spoken at 5.2, then after each >= 1 m: 4.2, 3.2 (3 sentences)
+[ "$N" -eq 3 ] && ok "repeated every ~1 m of approach ($N sentences)" || bad "$N sentences, expected 3"
+grep -q "wire 4 clear" "$TMP/out.txt" && ok "clear when the alert ends" || bad "no 'wire 4 clear'"
+grep -q "detector STALLED" "$TMP/out.txt" && ok "stall reported" || bad "no stall report"
+echo "$PASS passed, $FAIL failed"
+[ "$FAIL" -eq 0 ]
