@@ -22,3 +22,12 @@ ros_env() {  # setup.bash reads unset variables: not under set -u
   source "$BUILD/devel/setup.bash"
   set -u
 }
+start_roscore() {  # private master on a random port (CORE_PID, ROS_MASTER_URI); exit 1 if it fails
+  PORT=$((20000 + RANDOM % 20000))
+  export ROS_MASTER_URI=http://localhost:$PORT
+  roscore -p "$PORT" > "$TMP/roscore.log" 2>&1 &
+  CORE_PID=$!
+  online() { /usr/bin/python3 -c "import rosgraph,sys; sys.exit(0 if rosgraph.is_master_online() else 1)" 2>/dev/null; }
+  for _ in $(seq 100); do online && break; sleep 0.2; done
+  online || { bad "roscore did not start"; echo "$PASS passed, $FAIL failed"; exit 1; }
+}

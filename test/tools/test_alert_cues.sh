@@ -20,13 +20,7 @@ ros_env
 rc=$?
 [ $rc -ne 0 ] && [ "$(grep -c . "$TMP/err")" -eq 1 ] && ok "bad option -> exit $rc" || bad "bad option -> exit $rc"
 
-PORT=$((20000 + RANDOM % 20000))
-export ROS_MASTER_URI=http://localhost:$PORT
-roscore -p "$PORT" > "$TMP/roscore.log" 2>&1 &
-CORE_PID=$!
-online() { /usr/bin/python3 -c "import rosgraph,sys; sys.exit(0 if rosgraph.is_master_online() else 1)" 2>/dev/null; }
-for _ in $(seq 100); do online && break; sleep 0.2; done
-online || { bad "roscore did not start"; echo "$PASS passed, $FAIL failed"; exit 1; }
+start_roscore
 
 # Publisher of a scripted sequence, 20 Hz in message time, sent at 2x real time.
 cat > "$TMP/pub.py" <<'EOF'

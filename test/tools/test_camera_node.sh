@@ -37,13 +37,7 @@ assert int(c.get(cv2.CAP_PROP_FRAME_COUNT)) == 25
 EOF
 ok "test video written ($(stat -c %s "$TMP/clip.avi") bytes)"
 
-PORT=$((20000 + RANDOM % 20000))
-export ROS_MASTER_URI=http://localhost:$PORT
-roscore -p "$PORT" > "$TMP/roscore.log" 2>&1 &
-CORE_PID=$!
-online() { /usr/bin/python3 -c "import rosgraph,sys; sys.exit(0 if rosgraph.is_master_online() else 1)" 2>/dev/null; }
-for _ in $(seq 100); do online && break; sleep 0.2; done
-online || { bad "roscore did not start"; echo "$PASS passed, $FAIL failed"; exit 1; }
+start_roscore
 
 # Listener: records image and camera_info messages on /camera/* for up to $2 s (stops 1 s
 # after the last image), then writes them as JSON.

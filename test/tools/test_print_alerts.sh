@@ -11,11 +11,7 @@ SRC="$(cd "$(dirname "$0")/../.." && pwd)"
 # shellcheck source=ros_test_lib.sh
 source "$(dirname "$0")/ros_test_lib.sh"
 ros_env
-PORT=$((12000 + RANDOM % 500))
-export ROS_MASTER_URI=http://localhost:$PORT
-roscore -p "$PORT" > "$TMP/core.log" 2>&1 &
-CORE_PID=$!
-for _ in $(seq 50); do rostopic list > /dev/null 2>&1 && break; sleep 0.2; done
+start_roscore
 
 cat > "$TMP/pub.py" <<'PY'
 import time, rospy
