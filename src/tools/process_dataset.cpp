@@ -95,26 +95,6 @@ Args parseArgs(int argc, char** argv) {
   return a;
 }
 
-// Sets a string parameter by its reflected name if the parameter structs have it.
-struct StringParamSetter {
-  const char* name;
-  std::string value;
-  bool only_if_empty;
-  bool found = false, set = false;
-  template <class T>
-  void operator()(const char* n, T& field, const char*) {
-    if constexpr (std::is_same_v<T, std::string>) {
-      if (std::strcmp(n, name) == 0) {
-        found = true;
-        if (!only_if_empty || field.empty()) {
-          field = value;
-          set = true;
-        }
-      }
-    }
-  }
-};
-
 std::string jsonEscape(const std::string& s) {
   std::string o;
   for (char c : s) {
@@ -242,21 +222,14 @@ int main(int argc, char** argv) {
   fs::create_directories(args.out, ec);
   if (ec || !fs::is_directory(args.out)) die(1, "cannot create output folder " + args.out);
 
+  Pipeline pipeline(params);
   // Camera-IMU extrinsic: the dataset's (EuRoC T_BS, phone YAML, bag /tf_static) wins over
-  // the parameter, which stays the fallback (issue order: dataset, tf, parameter).
+  // the imu/T_cam_imu parameter, which stays the fallback (issue order: dataset, tf, parameter).
   std::string extrinsic_source = "parameter or identity";
   if (reader->hasTCamImu()) {
-    const Eigen::Isometry3d& T = reader->T_cam_imu();
-    const Eigen::Quaterniond q(T.linear());
-    char buf[256];
-    std::snprintf(buf, sizeof(buf), "%.9g %.9g %.9g %.9g %.9g %.9g %.9g", T.translation().x(),
-                  T.translation().y(), T.translation().z(), q.x(), q.y(), q.z(), q.w());
-    StringParamSetter setter{"imu/T_cam_imu", buf, false};
-    params.visit(setter);
-    extrinsic_source = setter.set ? "dataset" : "dataset (pipeline has no imu/T_cam_imu parameter)";
+    pipeline.setImuExtrinsic(reader->T_cam_imu());
+    extrinsic_source = "dataset";
   }
-
-  Pipeline pipeline(params);
   const fs::path out(args.out);
   FILE* traj = openOut(out / "trajectory.tum");
   FILE* alerts = openOut(out / "alerts.csv");
@@ -356,7 +329,8 @@ int main(int argc, char** argv) {
         res.alerts.size(), res.rotation_prior ? 1 : 0, res.keyframe ? 1 : 0,
         std::isfinite(res.scale_imu) ? jnum(res.scale_imu).c_str() : "",
         std::isfinite(res.scale_height) ? jnum(res.scale_height).c_str() : "",
-        std::isfinite(res.ground_height_m) ? jnum(res.ground_height_m).c_str() : "", res.wires.size());
+        std::isfinite(res.ground_height_m) ? jnum(res.ground_height_m).c_str() : "",
+        res.wires.size());
     st_edges.push_back(T.edges);
     st_tracking.push_back(T.tracking);
     st_mapping.push_back(T.mapping);

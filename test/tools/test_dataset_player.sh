@@ -64,19 +64,7 @@ expect_fail "--to-bag unwritable" "$DP" --to-bag "$TMP/data/euroc" "$TMP/no/such
 "$DP" --help | grep -q "usage: dataset_player" && ok "--help" || bad "--help"
 
 # 2. live playback on a private master.
-PORT=$((20000 + RANDOM % 20000))
-export ROS_MASTER_URI=http://localhost:$PORT
-roscore -p "$PORT" > "$TMP/roscore.log" 2>&1 &
-CORE_PID=$!
-for _ in $(seq 100); do
-  /usr/bin/python3 -c "import rosgraph,sys; sys.exit(0 if rosgraph.is_master_online() else 1)" 2>/dev/null && break
-  sleep 0.2
-done
-if ! /usr/bin/python3 -c "import rosgraph,sys; sys.exit(0 if rosgraph.is_master_online() else 1)"; then
-  bad "roscore did not start"
-  echo "$PASS passed, $FAIL failed"
-  exit 1
-fi
+start_roscore
 
 # Listener: counts messages, checks stamps, pauses after 5 frames for 1 s and resumes.
 cat > "$TMP/listen.py" <<'EOF'

@@ -37,6 +37,7 @@ ImuFusion::ImuFusion(const ImuParams& imu, const GroundParams& ground, const Imu
 }
 
 void ImuFusion::setExtrinsic(const Eigen::Isometry3d& T_cam_imu) {
+  config_warning_.clear();  // a dataset/tf extrinsic replaces a malformed imu/T_cam_imu
   T_cam_imu_ = T_cam_imu;
   T_cam_imu_.linear() = Eigen::Quaterniond(T_cam_imu.linear()).normalized().toRotationMatrix();
   scale_.setExtrinsic(T_cam_imu_);

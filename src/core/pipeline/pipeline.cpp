@@ -1,7 +1,6 @@
 #include "thin_wire_vo/core/pipeline/pipeline.h"
 
 #include <cmath>
-#include <sstream>
 #include <utility>
 
 #include "thin_wire_vo/core/common/lie.h"
@@ -22,23 +21,6 @@ ImuFusionOptions fusionOptions(const PipelineParams& p) {
   return o;
 }
 
-// "x y z qx qy qz qw" -> pose; empty -> identity. false if malformed.
-bool parsePose(const std::string& s, Eigen::Isometry3d* T) {
-  T->setIdentity();
-  if (s.find_first_not_of(" \t") == std::string::npos) return true;
-  std::istringstream in(s);
-  double v[7];
-  for (double& x : v)
-    if (!(in >> x) || !std::isfinite(x)) return false;
-  std::string rest;
-  if (in >> rest) return false;
-  Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
-  if (q.norm() < 1e-6) return false;
-  T->linear() = q.normalized().toRotationMatrix();
-  T->translation() = Eigen::Vector3d(v[0], v[1], v[2]);
-  return true;
-}
-
 }  // namespace
 
 // Per frame: input hygiene -> gyro rotation prior -> visual odometry (vis frame, visual
@@ -50,22 +32,13 @@ bool parsePose(const std::string& s, Eigen::Isometry3d* T) {
 // of monocular VO: each stretch of the path gets the scale measured while it was walked.
 struct Pipeline::Impl {
   explicit Impl(const PipelineParams& p)
-      : params(p), vo(p), fusion(p.imu, p.ground, fusionOptions(p)), wires(p.wires) {
-    Eigen::Isometry3d T;
-    if (parsePose(p.imu.T_cam_imu, &T)) {
-      fusion.setExtrinsic(T);
-    } else {
-      extrinsic_warning = "imu/T_cam_imu is not 'x y z qx qy qz qw'; using identity";
-    }
-  }
+      : params(p), vo(p), fusion(p.imu, p.ground, fusionOptions(p)), wires(p.wires) {}
   PipelineParams params;
   CameraModel cam;
   bool have_cam = false;
   VisualOdometry vo;
   ImuFusion fusion;
   WireStage wires;
-  std::string extrinsic_warning;
-  std::string imu_warning;
   double last_stamp = std::numeric_limits<double>::quiet_NaN();
   std::string pending_reset;
   bool have_odom_prev = false;
@@ -78,15 +51,12 @@ struct Pipeline::Impl {
   void groundPoints(const EdgeMap& edges, const Eigen::Isometry3d& T_vis_cam) {
     ground_pts.clear();
     ground_w.clear();
-    const CameraModel& c = cam;
     for (const EdgePoint& p : edges.points) {
       if (p.filtered || !(p.inv_depth > 0.f) || !(p.inv_depth_sigma > 0.f) || p.matches < 2)
         continue;
       if (p.inv_depth_sigma > 0.3f * p.inv_depth) continue;
-      const double z = 1.0 / p.inv_depth;
-      const Eigen::Vector3d X((p.pos_undist_px.x() - c.cx) / c.fx * z,
-                              (p.pos_undist_px.y() - c.cy) / c.fy * z, z);
-      ground_pts.push_back(T_vis_cam * X);
+      const Eigen::Vector2d xn = cam.pixelToNormalized(p.pos_undist_px.cast<double>());
+      ground_pts.push_back(T_vis_cam * (Eigen::Vector3d(xn.x(), xn.y(), 1.0) / p.inv_depth));
       const double rel = p.inv_depth_sigma / p.inv_depth;
       ground_w.push_back(1.0 / (0.01 + rel * rel));
     }
@@ -127,12 +97,9 @@ void Pipeline::addImu(const ImuSample& s) {
 
 void Pipeline::setImuExtrinsic(const Eigen::Isometry3d& T_cam_imu) {
   impl_->fusion.setExtrinsic(T_cam_imu);
-  impl_->extrinsic_warning.clear();
 }
 
 const Eigen::Isometry3d& Pipeline::imuExtrinsic() const { return impl_->fusion.extrinsic(); }
-
-const std::string& Pipeline::imuWarning() const { return impl_->imu_warning; }
 
 void Pipeline::rescale(double factor) {
   if (!(factor > 0.0) || !std::isfinite(factor)) return;
@@ -205,8 +172,7 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
   out->scale_imu_confidence = st.imu_scale.valid ? st.imu_scale.confidence : 0.0;
   out->scale_height = st.scale_from_height;
   out->scales_consistent = st.scales_consistent;
-  m.imu_warning = !m.extrinsic_warning.empty() ? m.extrinsic_warning : st.warning;
-  out->imu_warning = m.imu_warning;
+  out->imu_warning = st.warning;
 
   // odom = R_odom_vis * scale * vis.
   double s = st.scale > 0.0 && std::isfinite(st.scale) ? st.scale : 1.0;

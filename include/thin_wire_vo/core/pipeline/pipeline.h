@@ -37,8 +37,6 @@ class Pipeline {
   // IMU pose in the camera optical frame (dataset T_BS, tf); overrides imu/T_cam_imu.
   void setImuExtrinsic(const Eigen::Isometry3d& T_cam_imu);
   const Eigen::Isometry3d& imuExtrinsic() const;
-  // One line when the IMU is expected but unusable (no samples, gaps, bad config); else empty.
-  const std::string& imuWarning() const;
 
   // gray: CV_8UC1. Fills *out when kProcessed.
   FrameStatus processFrame(double stamp_s, const cv::Mat& gray, FrameResult* out);
