@@ -51,39 +51,111 @@ TWV_MULTIVERSION __attribute__((noinline)) void machiPairRow(const uint16_t* __r
     out[x] = static_cast<uint16_t>(out[x] + mulhi(static_cast<uint16_t>(a[x] + b[x]), t));
 }
 
+TWV_MULTIVERSION __attribute__((noinline)) void subFromRow(const uint16_t* __restrict sub, int w,
+                                                           uint16_t* __restrict out) {
+  for (int x = 0; x < w; ++x) out[x] = static_cast<uint16_t>(sub[x] - out[x]);
+}
+
+// Fused passes for a compile-time radius: all taps are summed in registers, one loop per
+// row (the tap-by-tap loops below serve the radii without an instance). Same arithmetic,
+// so the same results bit for bit.
+constexpr int kMaxFusedRadius = 10;
+
+// out = (sum_k taps[k] * (c[x-k] + c[x+k])) >> 1, 16-bit modular (exact: the sum < 2^16).
+template <int R>
+__attribute__((always_inline)) inline void horizontalFused(const uint16_t* __restrict c, int w,
+                                                           const uint16_t* taps,
+                                                           uint16_t* __restrict out) {
+  uint16_t t[R + 1];
+  for (int k = 0; k <= R; ++k) t[k] = taps[k];
+  for (int x = 0; x < w; ++x) {
+    uint16_t s = static_cast<uint16_t>(t[0] * c[x]);
+    for (int k = 1; k <= R; ++k)
+      s = static_cast<uint16_t>(
+          s + static_cast<uint16_t>(t[k] * static_cast<uint16_t>(c[x - k] + c[x + k])));
+    out[x] = static_cast<uint16_t>(s >> 1);
+  }
+}
+
+// s = sum_k mulhi(rows[R-k] + rows[R+k], taps[k]); out = s, or sub - s when kSub.
+template <int R, bool kSub>
+__attribute__((always_inline)) inline void verticalFused(const uint16_t* const* rows, int w,
+                                                         const uint16_t* taps, const uint16_t* sub,
+                                                         uint16_t* out) {
+  uint16_t t[R + 1];
+  const uint16_t* r[2 * R + 1];
+  for (int k = 0; k <= R; ++k) t[k] = taps[k];
+  for (int k = 0; k <= 2 * R; ++k) r[k] = rows[k];
+#pragma GCC ivdep
+  for (int x = 0; x < w; ++x) {
+    uint16_t s = mulhi(r[R][x], t[0]);
+    for (int k = 1; k <= R; ++k)
+      s = static_cast<uint16_t>(s + mulhi(static_cast<uint16_t>(r[R - k][x] + r[R + k][x]), t[k]));
+    out[x] = kSub ? static_cast<uint16_t>(sub[x] - s) : s;
+  }
+}
+
+#define TWV_RADIUS_CASES(F) F(1) F(2) F(3) F(4) F(5) F(6) F(7) F(8) F(9) F(10)
+
+// Returns false if the radius has no fused instance.
+TWV_MULTIVERSION bool horizontalDispatch(const uint16_t* c, int w, const uint16_t* taps, int radius,
+                                         uint16_t* out) {
+  switch (radius) {
+#define TWV_CASE(R)                      \
+  case R:                                \
+    horizontalFused<R>(c, w, taps, out); \
+    return true;
+    TWV_RADIUS_CASES(TWV_CASE)
+#undef TWV_CASE
+    default:
+      return false;
+  }
+}
+
+TWV_MULTIVERSION bool verticalDispatch(const uint16_t* const* rows, int w, const uint16_t* taps,
+                                       int radius, const uint16_t* sub, uint16_t* out) {
+  switch (radius) {
+#define TWV_CASE(R)                                         \
+  case R:                                                   \
+    if (sub)                                                \
+      verticalFused<R, true>(rows, w, taps, sub, out);      \
+    else                                                    \
+      verticalFused<R, false>(rows, w, taps, nullptr, out); \
+    return true;
+    TWV_RADIUS_CASES(TWV_CASE)
+#undef TWV_CASE
+    default:
+      return false;
+  }
+}
+#undef TWV_RADIUS_CASES
+
 // Horizontal pass of one row: out = (sum_k taps[k] * (c[x-k] + c[x+k])) >> 1, i.e. the
 // 8-bit input (sum of taps = 256) at kBlurScale = 128 units. 16-bit modular arithmetic is
 // exact because the final sum is < 2^16. `tmp` is a row of scratch.
 void horizontalRow(const uint16_t* c, int w, const uint16_t* taps, int radius, uint16_t* tmp,
                    uint16_t* out) {
+  if (horizontalDispatch(c, w, taps, radius, out)) return;
   mulRow(c, w, taps[0], tmp);
   for (int k = 1; k <= radius; ++k) macPairRow(c - k, c + k, w, taps[k], tmp);
   halveRow(tmp, w, out);
 }
 
 // Vertical pass of one row: out = sum_k mulhi(rows[R-k] + rows[R+k], taps[k]) (taps sum to
-// 2^16, inputs <= 32640 so pair sums fit in 16 bits). Keeps kBlurScale units.
+// 2^16, inputs <= 32640 so pair sums fit in 16 bits). Keeps kBlurScale units. With `sub`,
+// out = sub - that sum (the DoG).
 void verticalRow(const uint16_t* const* rows, int w, const uint16_t* taps, int radius,
-                 uint16_t* out) {
+                 const uint16_t* sub, uint16_t* out) {
+  if (verticalDispatch(rows, w, taps, radius, sub, out)) return;
   mulhiRow(rows[radius], w, taps[0], out);
   for (int k = 1; k <= radius; ++k)
     machiPairRow(rows[radius - k], rows[radius + k], w, taps[k], out);
+  if (sub) subFromRow(sub, w, out);
 }
 
 TWV_MULTIVERSION
 void widenRow(const uint8_t* __restrict in, int w, uint16_t* __restrict out) {
   for (int x = 0; x < w; ++x) out[x] = in[x];
-}
-
-TWV_MULTIVERSION
-void storeG0(const uint16_t* __restrict in, int w, int16_t* __restrict out) {
-  for (int x = 0; x < w; ++x) out[x] = static_cast<int16_t>(in[x]);
-}
-
-TWV_MULTIVERSION
-void storeDog(const int16_t* __restrict g0, const uint16_t* __restrict g1, int w,
-              int16_t* __restrict out) {
-  for (int x = 0; x < w; ++x) out[x] = static_cast<int16_t>(g0[x] - static_cast<int16_t>(g1[x]));
 }
 
 }  // namespace
@@ -121,14 +193,14 @@ void DualBlur::run(const cv::Mat& gray, const FixedKernel& k0, const FixedKernel
   const int r = std::max(k0.radius, k1.radius);
   const int ring = 2 * r + 1;
   pad_.resize(static_cast<size_t>(w) + 2 * r);
-  acc_.resize(static_cast<size_t>(w) * 3);
+  acc_.resize(static_cast<size_t>(w));
   h0_.create(ring, w, CV_16UC1);
   h1_.create(ring, w, CV_16UC1);
   g0.create(h, w, CV_16SC1);
   dog.create(h, w, CV_16SC1);
   uint16_t* c = pad_.data() + r;
-  uint16_t* tmp = acc_.data() + 2 * w;
-  int computed = 0;  // horizontal rows done so far
+  uint16_t* tmp = acc_.data();  // scratch of the tap-by-tap fallback
+  int computed = 0;             // horizontal rows done so far
   auto horizontal = [&](int row) {
     const uint8_t* in = gray.ptr<uint8_t>(row);
     widenRow(in, w, c);
@@ -140,21 +212,19 @@ void DualBlur::run(const cv::Mat& gray, const FixedKernel& k0, const FixedKernel
     horizontalRow(c, w, k1.h.data(), k1.radius, tmp, h1_.ptr<uint16_t>(row % ring));
   };
   const uint16_t* rows[2 * 64 + 1];
-  uint16_t* a0 = acc_.data();
-  uint16_t* a1 = acc_.data() + w;
   for (int y = 0; y < h; ++y) {
     // Rows y-r .. y+r (clamped) are needed; row y-r-1 is no longer, so its slot is free.
     for (const int last = std::min(y + r, h - 1); computed <= last; ++computed)
       horizontal(computed);
     for (int k = -k0.radius; k <= k0.radius; ++k)
       rows[k0.radius + k] = h0_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1) % ring);
-    verticalRow(rows, w, k0.v.data(), k0.radius, a0);
+    // g0 and dog are int16 images holding values < 2^15: stored through uint16 pointers.
+    uint16_t* g0row = reinterpret_cast<uint16_t*>(g0.ptr<int16_t>(y));
+    verticalRow(rows, w, k0.v.data(), k0.radius, nullptr, g0row);
     for (int k = -k1.radius; k <= k1.radius; ++k)
       rows[k1.radius + k] = h1_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1) % ring);
-    verticalRow(rows, w, k1.v.data(), k1.radius, a1);
-    int16_t* g0row = g0.ptr<int16_t>(y);
-    storeG0(a0, w, g0row);
-    storeDog(g0row, a1, w, dog.ptr<int16_t>(y));
+    verticalRow(rows, w, k1.v.data(), k1.radius, g0row,
+                reinterpret_cast<uint16_t*>(dog.ptr<int16_t>(y)));
   }
 }
 

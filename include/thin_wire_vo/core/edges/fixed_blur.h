@@ -32,7 +32,7 @@ class DualBlur {
 
  private:
   std::vector<uint16_t> pad_;  // padded input row
-  std::vector<uint16_t> acc_;  // row accumulator
+  std::vector<uint16_t> acc_;  // row scratch (radii without a fused pass)
   cv::Mat h0_, h1_;            // ring buffers of horizontal rows, CV_16UC1, kBlurScale/grey
 };
 
