@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -12,6 +13,8 @@
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #define TWV_EDGES_MULTIVERSION __attribute__((target_clones("avx2", "default")))
+#define TWV_EDGES_AVX2 1
+#include <immintrin.h>
 #else
 #define TWV_EDGES_MULTIVERSION
 #endif
@@ -64,6 +67,9 @@ EdgeDetector::EdgeDetector(const EdgeParams& params)
   k0_ = edges_internal::makeKernel(params.sigma0);
   k1_ = edges_internal::makeKernel(params.sigma1);
   hist_.assign(kHistBins, 0);
+#ifdef TWV_EDGES_AVX2
+  use_avx2_ = __builtin_cpu_supports("avx2") && !std::getenv("TWV_EDGES_NO_AVX2");
+#endif
 }
 
 void EdgeDetector::smooth(const cv::Mat& gray) { blur_.run(gray, k0_, k1_, g0_, dog_); }
@@ -104,13 +110,11 @@ void prefilterRow(const int16_t* __restrict gm, const int16_t* __restrict g,
   }
 }
 
-}  // namespace
-
 // Root in [0, 1] of the cubic through (-1, q0), (0, q1), (1, q2), (2, q3), given q1 < 0 < q2.
 // The DoG across an edge is odd about its zero crossing but far from linear over +-1 px,
 // so a linear (or plane) fit is biased by up to ~0.04-0.08 px; the cubic much less (see
 // the subpixel tests). Also returns the slope of the cubic at the root.
-static inline float cubicRoot(float q0, float q1, float q2, float q3, float* slope) {
+inline float cubicRoot(float q0, float q1, float q2, float q3, float* slope) {
   const float c0 = q1;
   const float c1 = -q0 * (1.f / 3.f) - 0.5f * q1 + q2 - q3 * (1.f / 6.f);
   const float c2 = 0.5f * (q0 + q2) - q1;
@@ -130,63 +134,164 @@ static inline float cubicRoot(float q0, float q1, float q2, float q3, float* slo
   return t;
 }
 
-// Exact zero-crossing test of a pixel (x, y) whose fixed-point gradient (gx, gy), n2 =
-// |grad|^2 (kGradUnit units) is given. Along the image axis closest to the gradient, the
-// DoG (signed so that it rises along the gradient) must change sign next to the pixel;
-// the crossing is located with a cubic through the 4 samples around it and must lie
-// within half a pixel of the centre (one point per row or column crossed: thinning). The
-// DoG slope across the edge at the crossing must be at least dog_slope_ratio * |grad| (a
-// true step, not a flat or inverted crossing). Subpixel position = the crossing projected
-// on the gradient line through the pixel centre.
-inline bool EdgeDetector::evalPixel(int x, int y, float gx, float gy, float n2,
-                                    Candidate* out) const {
+// Exact zero-crossing test of a pixel whose fixed-point gradient (gx, gy), n2 = |grad|^2
+// (kGradUnit units) is given. Along the image axis closest to the gradient, the DoG
+// (signed so that it rises along the gradient) must change sign next to the pixel; the
+// crossing is located with a cubic through the 4 samples around it and must lie within
+// half a pixel of the centre (one point per row or column crossed: thinning). The DoG
+// slope across the edge at the crossing must be at least dog_slope_ratio * |grad| (a true
+// step, not a flat or inverted crossing). Subpixel position = the crossing projected on
+// the gradient line through the pixel centre.
+//
+// The test runs on batches of pixels held as structure of arrays (ZcBatch): the plain
+// version below, and an AVX2 version doing the same IEEE operations in the same order
+// on 8 pixels at once, branch-free (hence the same results bit for bit).
+struct ZcBatch {
+  // Inputs per pixel: gradient, |gradient|^2, pixel x (y is the row's), and the DoG at
+  // -2..+2 steps along the axis closest to the gradient.
+  float *gx, *gy, *n2, *px, *s[5];
+  // Outputs: subpixel position, unit gradient, |gradient| (kGradUnit units); ok = 1 bit
+  // per pixel (8 per byte).
+  float *ox, *oy, *onx, *ony, *onorm;
+  uint8_t* ok;
+};
+
+inline bool zcLane(const ZcBatch& b, int i, float py, float slope_ratio) {
+  const float gx = b.gx[i], gy = b.gy[i];
   const bool along_x = std::abs(gx) >= std::abs(gy);
   const float g_axis = along_x ? gx : gy;
-  const int step = along_x ? 1 : zc_stride_;
   const float sgn = g_axis > 0.f ? 1.f : -1.f;
-  const int16_t* c = dog_.ptr<int16_t>(y) + x;
-  const float f0 = sgn * c[0];
+  const float f0 = sgn * b.s[2][i];
   float t, slope_axis;
   if (f0 < 0.f) {
-    const float fp = sgn * c[step];
+    const float fp = sgn * b.s[3][i];
     if (fp <= 0.f) return false;
-    t = cubicRoot(sgn * c[-step], f0, fp, sgn * c[2 * step], &slope_axis);
+    t = cubicRoot(sgn * b.s[1][i], f0, fp, sgn * b.s[4][i], &slope_axis);
     if (t > 0.5f) return false;
   } else {
-    const float fm = sgn * c[-step];
+    const float fm = sgn * b.s[1][i];
     if (fm >= 0.f) return false;
-    t = cubicRoot(sgn * c[-2 * step], fm, f0, sgn * c[step], &slope_axis) - 1.f;
+    t = cubicRoot(sgn * b.s[0][i], fm, f0, sgn * b.s[3][i], &slope_axis) - 1.f;
     if (t <= -0.5f) return false;
   }
-  const float norm_s = std::sqrt(n2);  // gradient norm in kGradUnit
+  const float norm_s = std::sqrt(b.n2[i]);
   const float inv = 1.f / norm_s;
   const float nx = gx * inv, ny = gy * inv;
   const float cos_axis = std::abs(along_x ? nx : ny);
   // Slope along the axis = slope across the edge * cos(angle to the axis).
-  if (slope_axis <= zc_slope_ratio_ * norm_s * cos_axis) return false;
+  if (slope_axis <= slope_ratio * norm_s * cos_axis) return false;
   // Crossing at distance t along the axis; its distance along the gradient is t * cos.
   const float dist = sgn * t * cos_axis;
-  constexpr float kInvGrad = 1.f / kGradUnit;
-  *out = Candidate{x + dist * nx,
-                   y + dist * ny,
-                   nx,
-                   ny,
-                   gx * kInvGrad,
-                   gy * kInvGrad,
-                   norm_s * kInvGrad,
-                   c[0] * (1.f / edges_internal::kBlurScale),
-                   y * zc_width_ + x,
-                   false};
+  b.ox[i] = b.px[i] + dist * nx;
+  b.oy[i] = py + dist * ny;
+  b.onx[i] = nx;
+  b.ony[i] = ny;
+  b.onorm[i] = norm_s;
   return true;
 }
 
-// Scans the image: a vectorised prefilter per row (flags kept for the whole image, at the
-// weak-point level), then the exact test on flagged pixels above the threshold, which
-// become the strong points. Weak points (hysteresis) are not evaluated here but on demand
-// when linking reaches them (weakPointAt). On every kSubRows-th row, candidates down to
-// the histogram floor are evaluated too, for the controller.
+void zcBatchPlain(const ZcBatch& b, int n, float py, float slope_ratio) {
+  for (int i0 = 0; i0 < n; i0 += 8) {
+    uint8_t bits = 0;
+    for (int i = i0; i < std::min(n, i0 + 8); ++i)
+      bits |= static_cast<uint8_t>(zcLane(b, i, py, slope_ratio) << (i - i0));
+    b.ok[i0 >> 3] = bits;
+  }
+}
+
+#ifdef TWV_EDGES_AVX2
+// The AVX2 twin of zcLane (+ cubicRoot): both branches of the polarity test computed and
+// blended, the Newton loop's early exit as a lane mask. Inputs padded to a multiple of 8.
+__attribute__((target("avx2"))) void zcBatchAvx2(const ZcBatch& b, int n, float py,
+                                                 float slope_ratio) {
+  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.f);
+  const __m256 mone = _mm256_set1_ps(-1.f), half = _mm256_set1_ps(0.5f);
+  const __m256 mhalf = _mm256_set1_ps(-0.5f), two = _mm256_set1_ps(2.f);
+  const __m256 three = _mm256_set1_ps(3.f), third = _mm256_set1_ps(1.f / 3.f);
+  const __m256 sixth = _mm256_set1_ps(1.f / 6.f), ratio = _mm256_set1_ps(slope_ratio);
+  const __m256 vpy = _mm256_set1_ps(py);
+  const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  const __m256 signmask = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int>(0x80000000u)));
+  for (int i = 0; i < n; i += 8) {
+    const __m256 gx = _mm256_loadu_ps(b.gx + i), gy = _mm256_loadu_ps(b.gy + i);
+    const __m256 along =
+        _mm256_cmp_ps(_mm256_and_ps(gx, absmask), _mm256_and_ps(gy, absmask), _CMP_GE_OQ);
+    const __m256 g_axis = _mm256_blendv_ps(gy, gx, along);
+    const __m256 sgn = _mm256_blendv_ps(mone, one, _mm256_cmp_ps(g_axis, zero, _CMP_GT_OQ));
+    __m256 m[5];
+    for (int k = 0; k < 5; ++k) m[k] = _mm256_mul_ps(sgn, _mm256_loadu_ps(b.s[k] + i));
+    // case A: f0 < 0, crossing towards +step; case B: towards -step.
+    const __m256 case_a = _mm256_cmp_ps(m[2], zero, _CMP_LT_OQ);
+    __m256 valid = _mm256_blendv_ps(_mm256_cmp_ps(m[1], zero, _CMP_LT_OQ),
+                                    _mm256_cmp_ps(m[3], zero, _CMP_GT_OQ), case_a);
+    const __m256 q0 = _mm256_blendv_ps(m[0], m[1], case_a);
+    const __m256 q1 = _mm256_blendv_ps(m[1], m[2], case_a);
+    const __m256 q2 = _mm256_blendv_ps(m[2], m[3], case_a);
+    const __m256 q3 = _mm256_blendv_ps(m[3], m[4], case_a);
+    // cubicRoot
+    const __m256 c0 = q1;
+    const __m256 c1 =
+        _mm256_sub_ps(_mm256_add_ps(_mm256_sub_ps(_mm256_mul_ps(_mm256_xor_ps(q0, signmask), third),
+                                                  _mm256_mul_ps(half, q1)),
+                                    q2),
+                      _mm256_mul_ps(q3, sixth));
+    const __m256 c2 = _mm256_sub_ps(_mm256_mul_ps(half, _mm256_add_ps(q0, q2)), q1);
+    const __m256 c3 = _mm256_add_ps(_mm256_mul_ps(_mm256_sub_ps(q3, q0), sixth),
+                                    _mm256_mul_ps(half, _mm256_sub_ps(q1, q2)));
+    const __m256 t_lin = _mm256_div_ps(q1, _mm256_sub_ps(q1, q2));
+    const __m256 c2x2 = _mm256_mul_ps(two, c2);
+#define TWV_DERIV(t) \
+  _mm256_add_ps(c1,  \
+                _mm256_mul_ps(t, _mm256_add_ps(c2x2, _mm256_mul_ps(_mm256_mul_ps(three, t), c3))))
+    __m256 t = t_lin;
+    __m256 active = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+    for (int it = 0; it < 2; ++it) {
+      const __m256 f = _mm256_add_ps(
+          c0, _mm256_mul_ps(
+                  t, _mm256_add_ps(c1, _mm256_mul_ps(t, _mm256_add_ps(c2, _mm256_mul_ps(t, c3))))));
+      const __m256 d = TWV_DERIV(t);
+      active = _mm256_and_ps(active, _mm256_cmp_ps(d, zero, _CMP_GT_OQ));
+      t = _mm256_blendv_ps(t, _mm256_sub_ps(t, _mm256_div_ps(f, d)), active);
+    }
+    const __m256 in01 =
+        _mm256_and_ps(_mm256_cmp_ps(t, zero, _CMP_GE_OQ), _mm256_cmp_ps(t, one, _CMP_LE_OQ));
+    t = _mm256_blendv_ps(t_lin, t, in01);
+    const __m256 slope = TWV_DERIV(t);
+#undef TWV_DERIV
+    const __m256 t_b = _mm256_sub_ps(t, one);
+    valid = _mm256_and_ps(valid, _mm256_blendv_ps(_mm256_cmp_ps(t_b, mhalf, _CMP_NLE_UQ),
+                                                  _mm256_cmp_ps(t, half, _CMP_NGT_UQ), case_a));
+    t = _mm256_blendv_ps(t_b, t, case_a);
+    // Slope test and position.
+    const __m256 norm = _mm256_sqrt_ps(_mm256_loadu_ps(b.n2 + i));
+    const __m256 inv = _mm256_div_ps(one, norm);
+    const __m256 nx = _mm256_mul_ps(gx, inv), ny = _mm256_mul_ps(gy, inv);
+    const __m256 cos_axis = _mm256_and_ps(_mm256_blendv_ps(ny, nx, along), absmask);
+    valid = _mm256_and_ps(
+        valid,
+        _mm256_cmp_ps(slope, _mm256_mul_ps(_mm256_mul_ps(ratio, norm), cos_axis), _CMP_NLE_UQ));
+    const __m256 dist = _mm256_mul_ps(_mm256_mul_ps(sgn, t), cos_axis);
+    _mm256_storeu_ps(b.ox + i, _mm256_add_ps(_mm256_loadu_ps(b.px + i), _mm256_mul_ps(dist, nx)));
+    _mm256_storeu_ps(b.oy + i, _mm256_add_ps(vpy, _mm256_mul_ps(dist, ny)));
+    _mm256_storeu_ps(b.onx + i, nx);
+    _mm256_storeu_ps(b.ony + i, ny);
+    _mm256_storeu_ps(b.onorm + i, norm);
+    b.ok[i >> 3] = static_cast<uint8_t>(_mm256_movemask_ps(valid));
+  }
+}
+#endif
+
+}  // namespace
+
+// Scans the image: a vectorised prefilter per row, then the exact test, batched per row,
+// on the flagged pixels whose gradient reaches the weak-point level (or the histogram
+// floor on every kSubRows-th row, for the controller). Points above the threshold become
+// the strong points (raw_, raster order); accepted weak ones wait in weak_pool_ until
+// linking reaches them (weakPointAt). Flags end as 0: no point, 2: raw point (out.index
+// holds its raw id), 3: weak point in the pool (out.index holds -2 - pool id).
 void EdgeDetector::findZeroCrossings(int width, int height) {
   raw_.clear();
+  weak_pool_.clear();
   std::fill(hist_.begin(), hist_.end(), 0u);
   const float th = static_cast<float>(threshold_);
   const float lo =
@@ -200,26 +305,46 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   };
   const float weak =
       th * static_cast<float>(std::min(std::max(params_.hysteresis_ratio, 0.0), 1.0));
-  zc_th2_ = th2;
-  zc_weak2_ = (weak * kGradUnit) * (weak * kGradUnit);
+  const float weak2 = (weak * kGradUnit) * (weak * kGradUnit);
   const uint16_t lo_l1 = l1_bound(std::min(lo, weak)), weak_l1 = l1_bound(weak);
-  zc_slope_ratio_ =
+  const float slope_ratio =
       static_cast<float>(params_.dog_slope_ratio) * (edges_internal::kBlurScale / kGradUnit);
-  zc_stride_ = static_cast<int>(dog_.step1());
-  zc_width_ = width;
+  const int stride = static_cast<int>(dog_.step1());
   flag_stride_ = (width + 7) / 8 * 8;  // whole 8-byte words per row
   const size_t flag_size = static_cast<size_t>(flag_stride_) * height;
   if (flags_.size() != flag_size) flags_.assign(flag_size, 0);  // borders stay 0
+  // Batch buffers: up to one row of pixels, padded to whole groups of 8.
+  const int cap = flag_stride_ + 8;
+  constexpr int kFields = 15;
+  if (zc_buf_.size() < static_cast<size_t>(cap) * kFields) zc_buf_.resize(cap * kFields);
+  if (zc_ok_.size() < static_cast<size_t>(cap / 8 + 1)) zc_ok_.resize(cap / 8 + 1);
+  if (zc_x_.size() < static_cast<size_t>(cap)) zc_x_.resize(cap);
+  ZcBatch b;
+  float* f = zc_buf_.data();
+  float** fields[] = {&b.gx,   &b.gy,   &b.n2, &b.px, &b.s[0], &b.s[1], &b.s[2],
+                      &b.s[3], &b.s[4], &b.ox, &b.oy, &b.onx,  &b.ony,  &b.onorm};
+  for (float** fp : fields) {
+    *fp = f;
+    f += cap;
+  }
+  b.ok = zc_ok_.data();
+  int* xs = zc_x_.data();
+  constexpr float kInvGrad = 1.f / kGradUnit;
+  int* index = raw_index_;
   int candidates = 0, flagged = 0;
   for (int y = 2; y + 2 < height; ++y) {
     const bool sampled = (y % kSubRows) == 0;
-    const float min_n2 = sampled ? lo2 : th2;
+    const float min_n2 = sampled ? lo2 : th2;       // evaluated for the controller
+    const float eval_n2 = std::min(min_n2, weak2);  // evaluated at all
     const int16_t* gm = g0_.ptr<int16_t>(y - 1);
     const int16_t* g = g0_.ptr<int16_t>(y);
     const int16_t* gp = g0_.ptr<int16_t>(y + 1);
+    const int16_t* drow = dog_.ptr<int16_t>(y);
     uint8_t* fl = flags_.data() + static_cast<size_t>(y) * flag_stride_;
-    prefilterRow(gm, g, gp, dog_.ptr<int16_t>(y - 1), dog_.ptr<int16_t>(y),
-                 dog_.ptr<int16_t>(y + 1), 2, width - 2, sampled ? lo_l1 : weak_l1, fl);
+    prefilterRow(gm, g, gp, dog_.ptr<int16_t>(y - 1), drow, dog_.ptr<int16_t>(y + 1), 2, width - 2,
+                 sampled ? lo_l1 : weak_l1, fl);
+    // Gather the flagged pixels above eval_n2 into the batch (branch-free compaction).
+    int n = 0;
     for (int wx = 0; wx < width; wx += 8) {  // flags are 0/1 bytes: visit set ones only
       uint64_t word;
       std::memcpy(&word, fl + wx, sizeof(word));
@@ -227,30 +352,72 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
         const int x = wx + (__builtin_ctzll(word) >> 3);
         word &= word - 1;
         ++flagged;
-        const float gx = static_cast<float>(g[x + 1] - g[x - 1]);
-        const float gy = static_cast<float>(gp[x] - gm[x]);
+        const int gxi = g[x + 1] - g[x - 1], gyi = gp[x] - gm[x];
+        const float gx = static_cast<float>(gxi), gy = static_cast<float>(gyi);
         const float n2 = gx * gx + gy * gy;
-        // Flags end as 0: no point possible, 1: weak candidate not evaluated yet, 2: point.
-        if (n2 < min_n2) {
-          if (n2 < zc_weak2_) fl[x] = 0;
-          continue;
-        }
-        Candidate c;
-        if (!evalPixel(x, y, gx, gy, n2, &c)) {
-          fl[x] = 0;
-          continue;
-        }
-        const bool above = n2 >= th2;
+        const int step = std::abs(gxi) >= std::abs(gyi) ? 1 : stride;
+        const int16_t* c = drow + x;
+        b.gx[n] = gx;
+        b.gy[n] = gy;
+        b.n2[n] = n2;
+        b.px[n] = static_cast<float>(x);
+        b.s[0][n] = c[-2 * step];
+        b.s[1][n] = c[-step];
+        b.s[2][n] = c[0];
+        b.s[3][n] = c[step];
+        b.s[4][n] = c[2 * step];
+        xs[n] = x;
+        const bool keep = n2 >= eval_n2;
+        fl[x] = keep;
+        n += keep;
+      }
+    }
+    if (n == 0) continue;
+    for (int i = n; i < ((n + 7) & ~7); ++i) {  // padding lanes: results unused
+      for (float** fp : fields) (*fp)[i] = 0.f;
+    }
+#ifdef TWV_EDGES_AVX2
+    if (use_avx2_)
+      zcBatchAvx2(b, n, static_cast<float>(y), slope_ratio);
+    else
+#endif
+      zcBatchPlain(b, n, static_cast<float>(y), slope_ratio);
+    for (int i = 0; i < n; ++i) {
+      const int x = xs[i];
+      if (!((b.ok[i >> 3] >> (i & 7)) & 1)) {
+        fl[x] = 0;
+        continue;
+      }
+      const float n2 = b.n2[i];
+      const bool above = n2 >= th2;
+      if (n2 >= min_n2) {
         ++candidates;
         const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
         hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] += above ? 1 : kSubRows;
-        if (!above) {
-          if (n2 < zc_weak2_) fl[x] = 0;
-          continue;
-        }
-        c.strong = true;
+      }
+      if (!above && n2 < weak2) {
+        fl[x] = 0;
+        continue;
+      }
+      const int pix = y * width + x;
+      const Candidate c{b.ox[i],
+                        b.oy[i],
+                        b.onx[i],
+                        b.ony[i],
+                        b.gx[i] * kInvGrad,
+                        b.gy[i] * kInvGrad,
+                        b.onorm[i] * kInvGrad,
+                        b.s[2][i] * (1.f / edges_internal::kBlurScale),
+                        pix,
+                        above};
+      if (above) {
         fl[x] = 2;
+        index[pix] = static_cast<int>(raw_.size());
         raw_.push_back(c);
+      } else {
+        fl[x] = 3;
+        index[pix] = -2 - static_cast<int>(weak_pool_.size());
+        weak_pool_.push_back(c);
       }
     }
   }
@@ -259,31 +426,26 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   stats_.raw_points = static_cast<int>(raw_.size());
 }
 
-// Point id at a pixel for the linker: existing point, or a weak point evaluated now if the
-// prefilter flagged the pixel and its gradient lies in [weak, threshold) (stronger ones
-// were decided by the scan). -1: none.
-int EdgeDetector::weakPointAt(int x, int y) {
+// Point id at a pixel for the linker: existing point, or a weak point from the pool,
+// which becomes a raw point now. -1: none.
+inline int EdgeDetector::weakPointAt(int x, int y) {
   // The dense flag map (see findZeroCrossings) answers most lookups before the 4x larger
   // index is touched.
   uint8_t& flag = flags_[static_cast<size_t>(y) * flag_stride_ + x];
   if (flag == 0) return -1;
-  const int pix = y * zc_width_ + x;
+  const int pix = y * raw_width_ + x;
   if (flag == 2) return raw_index_[pix];
-  flag = 0;  // evaluated now; becomes 2 if accepted
-  const int16_t* g = g0_.ptr<int16_t>(y);
-  const float gx = static_cast<float>(g[x + 1] - g[x - 1]);
-  const float gy = static_cast<float>(g0_.ptr<int16_t>(y + 1)[x] - g0_.ptr<int16_t>(y - 1)[x]);
-  const float n2 = gx * gx + gy * gy;
-  if (n2 < zc_weak2_ || n2 >= zc_th2_) return -1;
-  Candidate c;
-  if (!evalPixel(x, y, gx, gy, n2, &c)) return -1;
+  flag = 2;
+  return promoteWeak(pix);
+}
+
+int EdgeDetector::promoteWeak(int pix) {
   const int id = static_cast<int>(raw_.size());
-  raw_.push_back(c);
+  raw_.push_back(weak_pool_[-2 - raw_index_[pix]]);
   fwd_.push_back(-1);
   bwd_.push_back(-1);
   queued_.push_back(0);
   raw_index_[pix] = id;
-  flag = 2;
   return id;
 }
 
@@ -360,14 +522,24 @@ void EdgeDetector::link(int width) {
     };
     int best_fi = -1, best_bi = -1;
     float best_f = 1e9f, best_b = 1e9f;
-    for (int dy = -1; dy <= 1; ++dy) {
-      const int qy = py + dy;
-      if (qy < 0 || qy >= height) continue;
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int qx = px + dx;
-        if ((dx == 0 && dy == 0) || qx < 0 || qx >= width) continue;
+    // The 8 neighbours holding a point, as a 9-bit mask in raster order (points lie at
+    // least 2 px inside the image, so the 3x3 block is always inside). Flags are 0..3:
+    // (v | v >> 1) & 0x010101 marks the non-zero bytes, the multiply packs them.
+    uint32_t around = 0;
+    for (int r = 0; r < 3; ++r) {
+      uint32_t v;
+      std::memcpy(&v, flags_.data() + static_cast<size_t>(py - 1 + r) * flag_stride_ + px - 1,
+                  sizeof(v));
+      v = (v | v >> 1) & 0x010101u;
+      around |= ((v * 0x4081u) >> 14 & 7u) << (3 * r);
+    }
+    around &= ~(1u << 4);
+    while (around != 0) {
+      const int bit = __builtin_ctz(around);
+      around &= around - 1;
+      {
+        const int qy = py + bit / 3 - 1, qx = px + bit % 3 - 1;
         const int j = weakPointAt(qx, qy);
-        if (j < 0) continue;
         float perp = 0.f;
         const float along = accept(j, &perp);
         const float score = along * along + perp * perp;
@@ -626,16 +798,18 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   stats_.dog_ms = sw.ms();
 
   sw.restart();
+  // While detecting and linking, out.index holds raw (and weak pool) ids; it is rewritten
+  // with output ids once the chains are built.
+  raw_index_ = out.index.data();
+  raw_width_ = w;
+  raw_height_ = h;
   findZeroCrossings(w, h);
   stats_.detect_ms = sw.ms();
 
   sw.restart();
-  // While linking, out.index holds raw ids; it is
-  // rewritten with output ids once the chains are built.
-  raw_index_ = out.index.data();
-  raw_height_ = h;
-  for (size_t i = 0; i < raw_.size(); ++i) raw_index_[raw_[i].pix] = static_cast<int>(i);
   link(w);
+  for (const Candidate& c : weak_pool_)  // weak points never reached
+    if (raw_index_[c.pix] < -1) raw_index_[c.pix] = -1;
   buildChainsAndFilter(out);
   raw_index_ = nullptr;
   stats_.weak_points = static_cast<int>(raw_.size()) - stats_.raw_points;

@@ -123,8 +123,8 @@ class EdgeDetector {
   void smooth(const cv::Mat& gray);
   void findZeroCrossings(int width, int height);
   void updateController();
-  bool evalPixel(int x, int y, float gx, float gy, float n2, Candidate* out) const;
   int weakPointAt(int x, int y);
+  int promoteWeak(int pix);
   void link(int width);
   void buildChainsAndFilter(EdgeMap& out);
   void labelWires(EdgeMap& out);
@@ -141,14 +141,16 @@ class EdgeDetector {
   cv::Mat g0_, dog_;            // CV_16SC1, kBlurScale units per grey level
   std::vector<uint8_t> flags_;  // prefilter result per pixel (rows of flag_stride_ bytes)
   int flag_stride_ = 0;
-  // Per-frame constants of the zero-crossing test (fixed-point units).
-  float zc_th2_ = 0.f, zc_weak2_ = 0.f, zc_slope_ratio_ = 0.f;
-  int zc_stride_ = 0, zc_width_ = 0;
-  std::vector<int> work_;        // linker work list (raw ids)
-  std::vector<uint8_t> queued_;  // per raw point: in the work list
-  std::vector<Candidate> raw_;   // strong points in raster order, then weak ones as reached
-  int* raw_index_ = nullptr;     // = out.index while linking: raw id where flags_ == 2
-  int raw_height_ = 0;
+  bool use_avx2_ = false;             // batched zero-crossing test on AVX2
+  std::vector<float> zc_buf_;         // zero-crossing batch (structure of arrays)
+  std::vector<uint8_t> zc_ok_;        // batch results, 1 bit per pixel
+  std::vector<int> zc_x_;             // batch pixel columns
+  std::vector<Candidate> weak_pool_;  // accepted weak points not linked yet
+  std::vector<int> work_;             // linker work list (raw ids)
+  std::vector<uint8_t> queued_;       // per raw point: in the work list
+  std::vector<Candidate> raw_;        // strong points in raster order, then weak ones as reached
+  int* raw_index_ = nullptr;  // = out.index while detecting: raw id (flags_ 2), -2-pool id (3)
+  int raw_width_ = 0, raw_height_ = 0;
   std::vector<int> fwd_, bwd_;    // link search results per raw point
   std::vector<int> next_, prev_;  // mutual links per raw point
   std::vector<int> chain_of_;     // per raw point: visited by the chain walk
