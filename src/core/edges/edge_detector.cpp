@@ -345,13 +345,19 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
                  sampled ? lo_l1 : weak_l1, fl);
     // Gather the flagged pixels above eval_n2 into the batch (branch-free compaction).
     int n = 0;
-    for (int wx = 0; wx < width; wx += 8) {  // flags are 0/1 bytes: visit set ones only
-      uint64_t word;
-      std::memcpy(&word, fl + wx, sizeof(word));
-      while (word != 0) {
-        const int x = wx + (__builtin_ctzll(word) >> 3);
-        word &= word - 1;
-        ++flagged;
+    for (int wx = 0; wx < width; wx += 64) {
+      // Flags are 0/1 bytes: one bit per pixel for the next 64 (the multiply gathers the
+      // low bits of 8 bytes into the top byte), then a visit of the set bits only.
+      uint64_t bits = 0;
+      for (int k = 0; k < 8 && wx + 8 * k < width; ++k) {
+        uint64_t word;
+        std::memcpy(&word, fl + wx + 8 * k, sizeof(word));
+        bits |= ((word * 0x0102040810204080ull) >> 56) << (8 * k);
+      }
+      flagged += __builtin_popcountll(bits);
+      while (bits != 0) {
+        const int x = wx + __builtin_ctzll(bits);
+        bits &= bits - 1;
         const int gxi = g[x + 1] - g[x - 1], gyi = gp[x] - gm[x];
         const float gx = static_cast<float>(gxi), gy = static_cast<float>(gyi);
         const float n2 = gx * gx + gy * gy;
@@ -390,11 +396,12 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       }
       const float n2 = b.n2[i];
       const bool above = n2 >= th2;
-      if (n2 >= min_n2) {
-        ++candidates;
-        const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
-        hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] += above ? 1 : kSubRows;
-      }
+      // Controller histogram, branch-free (weight 0 below its floor).
+      const bool counted = n2 >= min_n2;
+      candidates += counted;
+      const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
+      hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] +=
+          counted ? (above ? 1 : kSubRows) : 0;
       if (!above && n2 < weak2) {
         fl[x] = 0;
         continue;
@@ -410,15 +417,12 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
                         b.s[2][i] * (1.f / edges_internal::kBlurScale),
                         pix,
                         above};
-      if (above) {
-        fl[x] = 2;
-        index[pix] = static_cast<int>(raw_.size());
-        raw_.push_back(c);
-      } else {
-        fl[x] = 3;
-        index[pix] = -2 - static_cast<int>(weak_pool_.size());
-        weak_pool_.push_back(c);
-      }
+      // Branch-free: strong or weak is hard to predict.
+      std::vector<Candidate>& dst = above ? raw_ : weak_pool_;
+      const int id = static_cast<int>(dst.size());
+      fl[x] = above ? 2 : 3;
+      index[pix] = above ? id : -2 - id;
+      dst.push_back(c);
     }
   }
   stats_.candidates = candidates;
