@@ -508,12 +508,21 @@ void EdgeDetector::link(int width) {
   const float cos_max = static_cast<float>(std::cos(params_.link_max_angle_deg * M_PI / 180.0));
   const int max_k = std::max(1, static_cast<int>(std::floor(params_.max_link_distance + 1e-6)));
   constexpr float kMaxPerp = 1.0f;  // px, distance of a link target from the tangent line
+  const double inv_width = 1.0 / width;
   for (size_t w = 0; w < work_.size(); ++w) {
     const int i = work_[w];
     const Candidate p = raw_[i];  // a copy: raw_ grows while searching
     const float nx = p.nx, ny = p.ny;
     const float tx = -ny, ty = nx;
-    const int py = p.pix / width, px = p.pix - py * width;
+    // Pixel of the point: the quotient from a double product, corrected (no division).
+    int py = static_cast<int>(p.pix * inv_width), px = p.pix - py * width;
+    if (px < 0) {
+      --py;
+      px += width;
+    } else if (px >= width) {
+      ++py;
+      px -= width;
+    }
     // Returns along-tangent distance if j is an acceptable link target, else 0.
     auto accept = [&](int j, float* perp_out) -> float {
       const Candidate& q = raw_[j];
@@ -538,23 +547,32 @@ void EdgeDetector::link(int width) {
       around |= ((v * 0x4081u) >> 14 & 7u) << (3 * r);
     }
     around &= ~(1u << 4);
+    // Branch-light: a rejected neighbour gets along = perp = 0 and so is never best.
     while (around != 0) {
       const int bit = __builtin_ctz(around);
       around &= around - 1;
-      {
-        const int qy = py + bit / 3 - 1, qx = px + bit % 3 - 1;
-        const int j = weakPointAt(qx, qy);
-        float perp = 0.f;
-        const float along = accept(j, &perp);
-        const float score = along * along + perp * perp;
-        if (along > 0.f && score < best_f) {
-          best_f = score;
-          best_fi = j;
-        } else if (along < 0.f && score < best_b) {
-          best_b = score;
-          best_bi = j;
-        }
+      const int qy = py + bit / 3 - 1, qx = px + bit % 3 - 1;
+      uint8_t& flag = flags_[static_cast<size_t>(qy) * flag_stride_ + qx];
+      const int pix = qy * width + qx;
+      int j = raw_index_[pix];
+      if (flag != 2) {  // a weak point from the pool
+        flag = 2;
+        j = promoteWeak(pix);
       }
+      const Candidate& q = raw_[j];
+      const float dot = nx * q.nx + ny * q.ny;
+      const float ddx = q.x - p.x, ddy = q.y - p.y;
+      const float perp_q = std::abs(ddx * nx + ddy * ny);
+      const bool ok = !(dot < cos_max) && !(perp_q > kMaxPerp);
+      const float along = ok ? ddx * tx + ddy * ty : 0.f;
+      const float perp = ok ? perp_q : 0.f;
+      const float score = along * along + perp * perp;
+      const bool f = along > 0.f && score < best_f;
+      const bool bk = along < 0.f && score < best_b;
+      best_f = f ? score : best_f;
+      best_fi = f ? j : best_fi;
+      best_b = bk ? score : best_b;
+      best_bi = bk ? j : best_bi;
     }
     for (int dir = 0; dir < 2; ++dir) {
       int& best = dir == 0 ? best_fi : best_bi;
