@@ -48,6 +48,14 @@ inline float bitsFloat(uint32_t u) {
   return f;
 }
 
+// Bits set in a 64-bit word (portable: the baseline x86-64 has no popcnt instruction).
+inline int popcount64(uint64_t v) {
+  v = v - ((v >> 1) & 0x5555555555555555ull);
+  v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+  v = (v + (v >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return static_cast<int>((v * 0x0101010101010101ull) >> 56);
+}
+
 inline int roundToInt(float v) { return static_cast<int>(std::floor(v + 0.5f)); }
 
 // Wraps an angle difference to [-pi, pi).
@@ -286,12 +294,15 @@ __attribute__((target("avx2"))) void zcBatchAvx2(const ZcBatch& b, int n, float 
 // Scans the image: a vectorised prefilter per row, then the exact test, batched per row,
 // on the flagged pixels whose gradient reaches the weak-point level (or the histogram
 // floor on every kSubRows-th row, for the controller). Points above the threshold become
-// the strong points (raw_, raster order); accepted weak ones wait in weak_pool_ until
-// linking reaches them (weakPointAt). Flags end as 0: no point, 2: raw point (out.index
-// holds its raw id), 3: weak point in the pool (out.index holds -2 - pool id).
+// the strong points (raw ids in raster order, raw_sid_); accepted weak ones wait until linking
+// reaches them (pointAt). All accepted points, strong and weak, are listed in raster order in scan_
+// ("scan ids") and marked in a bit map, one bit per pixel (point_bits_), with per-word prefix
+// counts (word_base_): the scan id of a pixel is a rank in the bit map, so the linker needs no
+// per-pixel index image (which would not stay in cache).
 void EdgeDetector::findZeroCrossings(int width, int height) {
-  raw_.clear();
-  weak_pool_.clear();
+  raw_sid_.clear();
+  scan_.clear();
+  raw_of_scan_.clear();
   std::fill(hist_.begin(), hist_.end(), 0u);
   const float th = static_cast<float>(threshold_);
   const float lo =
@@ -311,8 +322,15 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       static_cast<float>(params_.dog_slope_ratio) * (edges_internal::kBlurScale / kGradUnit);
   const int stride = static_cast<int>(dog_.step1());
   flag_stride_ = (width + 7) / 8 * 8;  // whole 8-byte words per row
-  const size_t flag_size = static_cast<size_t>(flag_stride_) * height;
-  if (flags_.size() != flag_size) flags_.assign(flag_size, 0);  // borders stay 0
+  // One row of prefilter flags (borders stay 0).
+  if (flags_.size() != static_cast<size_t>(flag_stride_)) flags_.assign(flag_stride_, 0);
+  // Bit map rows: whole 64-bit words plus one (3-bit windows read two words).
+  bit_words_ = (width + 63) / 64 + 1;
+  const size_t bit_size = static_cast<size_t>(bit_words_) * height;
+  if (point_bits_.size() != bit_size) point_bits_.resize(bit_size);
+  if (word_base_.size() != bit_size) word_base_.resize(bit_size);
+  std::fill(point_bits_.begin(), point_bits_.end(), 0ull);
+  std::fill(word_base_.begin(), word_base_.end(), 0);
   // Batch buffers: up to one row of pixels, padded to whole groups of 8.
   const int cap = flag_stride_ + 8;
   constexpr int kFields = 15;
@@ -330,7 +348,6 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   b.ok = zc_ok_.data();
   int* xs = zc_x_.data();
   constexpr float kInvGrad = 1.f / kGradUnit;
-  int* index = raw_index_;
   int candidates = 0, flagged = 0;
   for (int y = 2; y + 2 < height; ++y) {
     const bool sampled = (y % kSubRows) == 0;
@@ -340,7 +357,10 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
     const int16_t* g = g0_.ptr<int16_t>(y);
     const int16_t* gp = g0_.ptr<int16_t>(y + 1);
     const int16_t* drow = dog_.ptr<int16_t>(y);
-    uint8_t* fl = flags_.data() + static_cast<size_t>(y) * flag_stride_;
+    uint8_t* fl = flags_.data();
+    uint64_t* row_bits = point_bits_.data() + static_cast<size_t>(y) * bit_words_;
+    int* row_base = word_base_.data() + static_cast<size_t>(y) * bit_words_;
+    const int row_first = static_cast<int>(scan_.size());
     prefilterRow(gm, g, gp, dog_.ptr<int16_t>(y - 1), drow, dog_.ptr<int16_t>(y + 1), 2, width - 2,
                  sampled ? lo_l1 : weak_l1, fl);
     // Gather the flagged pixels above eval_n2 into the batch (branch-free compaction).
@@ -378,7 +398,10 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
         n += keep;
       }
     }
-    if (n == 0) continue;
+    if (n == 0) {
+      for (int k = 0; k < bit_words_; ++k) row_base[k] = row_first;
+      continue;
+    }
     for (int i = n; i < ((n + 7) & ~7); ++i) {  // padding lanes: results unused
       for (float** fp : fields) (*fp)[i] = 0.f;
     }
@@ -390,10 +413,7 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       zcBatchPlain(b, n, static_cast<float>(y), slope_ratio);
     for (int i = 0; i < n; ++i) {
       const int x = xs[i];
-      if (!((b.ok[i >> 3] >> (i & 7)) & 1)) {
-        fl[x] = 0;
-        continue;
-      }
+      if (!((b.ok[i >> 3] >> (i & 7)) & 1)) continue;
       const float n2 = b.n2[i];
       const bool above = n2 >= th2;
       // Controller histogram, branch-free (weight 0 below its floor).
@@ -402,10 +422,7 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
       hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] +=
           counted ? (above ? 1 : kSubRows) : 0;
-      if (!above && n2 < weak2) {
-        fl[x] = 0;
-        continue;
-      }
+      if (!above && n2 < weak2) continue;
       const int pix = y * width + x;
       const Candidate c{b.ox[i],
                         b.oy[i],
@@ -418,39 +435,54 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
                         pix,
                         above};
       // Branch-free: strong or weak is hard to predict.
-      std::vector<Candidate>& dst = above ? raw_ : weak_pool_;
-      const int id = static_cast<int>(dst.size());
-      fl[x] = above ? 2 : 3;
-      index[pix] = above ? id : -2 - id;
-      dst.push_back(c);
+      row_bits[x >> 6] |= 1ull << (x & 63);
+      const int sid = static_cast<int>(scan_.size());
+      raw_of_scan_.push_back(above ? static_cast<int>(raw_sid_.size()) : -1);
+      raw_sid_.push_back(sid);
+      raw_sid_.resize(raw_sid_.size() - !above);
+      scan_.push_back(c);
+    }
+    // Prefix counts: scan id of the first point of each word.
+    int base = row_first;
+    for (int k = 0; k < bit_words_; ++k) {
+      row_base[k] = base;
+      base += popcount64(row_bits[k]);
     }
   }
   stats_.candidates = candidates;
   stats_.prefiltered = flagged;
-  stats_.raw_points = static_cast<int>(raw_.size());
+  stats_.raw_points = static_cast<int>(raw_sid_.size());
 }
 
-// Point id at a pixel for the linker: existing point, or a weak point from the pool,
-// which becomes a raw point now. -1: none.
-inline int EdgeDetector::weakPointAt(int x, int y) {
-  // The dense flag map (see findZeroCrossings) answers most lookups before the 4x larger
-  // index is touched.
-  uint8_t& flag = flags_[static_cast<size_t>(y) * flag_stride_ + x];
-  if (flag == 0) return -1;
-  const int pix = y * raw_width_ + x;
-  if (flag == 2) return raw_index_[pix];
-  flag = 2;
-  return promoteWeak(pix);
+// Scan id of the point at a pixel (a rank in the bit map), -1 if none.
+inline int EdgeDetector::scanIdAt(int x, int y) const {
+  const size_t w = static_cast<size_t>(y) * bit_words_ + (x >> 6);
+  const uint64_t word = point_bits_[w];
+  const int b = x & 63;
+  if (!((word >> b) & 1)) return -1;
+  return word_base_[w] + popcount64(word & ((1ull << b) - 1));
 }
 
-int EdgeDetector::promoteWeak(int pix) {
-  const int id = static_cast<int>(raw_.size());
-  raw_.push_back(weak_pool_[-2 - raw_index_[pix]]);
+// Raw id of the point with scan id `sid`; a weak point becomes a raw point now.
+inline int EdgeDetector::rawId(int sid) {
+  const int id = raw_of_scan_[sid];
+  return id >= 0 ? id : promoteWeak(sid);
+}
+
+int EdgeDetector::promoteWeak(int sid) {
+  const int id = static_cast<int>(raw_sid_.size());
+  raw_sid_.push_back(sid);
   fwd_.push_back(-1);
   bwd_.push_back(-1);
   queued_.push_back(0);
-  raw_index_[pix] = id;
+  raw_of_scan_[sid] = id;
   return id;
+}
+
+// Raw id of the point at a pixel (promoting a weak one), -1 if none.
+inline int EdgeDetector::pointAt(int x, int y) {
+  const int sid = scanIdAt(x, y);
+  return sid < 0 ? -1 : rawId(sid);
 }
 
 // Picks the threshold that would have given the target count on this frame (from the
@@ -498,7 +530,7 @@ void EdgeDetector::updateController() {
 // weak point once it has been chosen as a link target (hysteresis grows chains into
 // weaker parts without evaluating weak texture elsewhere).
 void EdgeDetector::link(int width) {
-  const int n_strong = static_cast<int>(raw_.size());
+  const int n_strong = static_cast<int>(raw_sid_.size());
   fwd_.assign(n_strong, -1);
   bwd_.assign(n_strong, -1);
   queued_.assign(n_strong, 1);
@@ -511,7 +543,7 @@ void EdgeDetector::link(int width) {
   const double inv_width = 1.0 / width;
   for (size_t w = 0; w < work_.size(); ++w) {
     const int i = work_[w];
-    const Candidate p = raw_[i];  // a copy: raw_ grows while searching
+    const Candidate& p = scan_[raw_sid_[i]];
     const float nx = p.nx, ny = p.ny;
     const float tx = -ny, ty = nx;
     // Pixel of the point: the quotient from a double product, corrected (no division).
@@ -525,7 +557,7 @@ void EdgeDetector::link(int width) {
     }
     // Returns along-tangent distance if j is an acceptable link target, else 0.
     auto accept = [&](int j, float* perp_out) -> float {
-      const Candidate& q = raw_[j];
+      const Candidate& q = scan_[raw_sid_[j]];
       if (nx * q.nx + ny * q.ny < cos_max) return 0.f;
       const float dx = q.x - p.x, dy = q.y - p.y;
       const float perp = std::abs(dx * nx + dy * ny);
@@ -536,15 +568,15 @@ void EdgeDetector::link(int width) {
     int best_fi = -1, best_bi = -1;
     float best_f = 1e9f, best_b = 1e9f;
     // The 8 neighbours holding a point, as a 9-bit mask in raster order (points lie at
-    // least 2 px inside the image, so the 3x3 block is always inside). Flags are 0..3:
-    // (v | v >> 1) & 0x010101 marks the non-zero bytes, the multiply packs them.
+    // least 2 px inside the image, so the 3x3 block is always inside).
     uint32_t around = 0;
+    const int lo = (px - 1) >> 6, sh = (px - 1) & 63;
     for (int r = 0; r < 3; ++r) {
-      uint32_t v;
-      std::memcpy(&v, flags_.data() + static_cast<size_t>(py - 1 + r) * flag_stride_ + px - 1,
-                  sizeof(v));
-      v = (v | v >> 1) & 0x010101u;
-      around |= ((v * 0x4081u) >> 14 & 7u) << (3 * r);
+      const uint64_t* row = point_bits_.data() + static_cast<size_t>(py - 1 + r) * bit_words_;
+      // Bits px-1..px+1, possibly across two words ((w << 1) << (63 - sh) = w << (64 - sh),
+      // 0 for sh = 0).
+      const uint64_t v = (row[lo] >> sh) | ((row[lo + 1] << 1) << (63 - sh));
+      around |= static_cast<uint32_t>(v & 7u) << (3 * r);
     }
     around &= ~(1u << 4);
     // Branch-light: a rejected neighbour gets along = perp = 0 and so is never best.
@@ -552,14 +584,9 @@ void EdgeDetector::link(int width) {
       const int bit = __builtin_ctz(around);
       around &= around - 1;
       const int qy = py + bit / 3 - 1, qx = px + bit % 3 - 1;
-      uint8_t& flag = flags_[static_cast<size_t>(qy) * flag_stride_ + qx];
-      const int pix = qy * width + qx;
-      int j = raw_index_[pix];
-      if (flag != 2) {  // a weak point from the pool
-        flag = 2;
-        j = promoteWeak(pix);
-      }
-      const Candidate& q = raw_[j];
+      const int sid = scanIdAt(qx, qy);
+      const int j = rawId(sid);
+      const Candidate& q = scan_[sid];
       const float dot = nx * q.nx + ny * q.ny;
       const float ddx = q.x - p.x, ddy = q.y - p.y;
       const float perp_q = std::abs(ddx * nx + ddy * ny);
@@ -584,7 +611,7 @@ void EdgeDetector::link(int width) {
           const int qx = roundToInt(p.x + s * k * tx + off * nx);
           const int qy = roundToInt(p.y + s * k * ty + off * ny);
           if (qx < 0 || qy < 0 || qx >= width || qy >= height) continue;
-          const int j = weakPointAt(qx, qy);
+          const int j = pointAt(qx, qy);
           if (j < 0 || j == i) continue;
           float perp = 0.f;
           const float along = s * accept(j, &perp);
@@ -606,7 +633,7 @@ void EdgeDetector::link(int width) {
       }
     }
   }
-  const int n = static_cast<int>(raw_.size());
+  const int n = static_cast<int>(raw_sid_.size());
   next_.assign(n, -1);
   prev_.assign(n, -1);
   // Mutual links first, then one-sided ones where both ends are still free, so that
@@ -635,7 +662,7 @@ void EdgeDetector::link(int width) {
 // Walks the links into chains, drops chains shorter than min_chain_length and writes the
 // output map: kept points grouped by chain in link order, filtered points after them.
 void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
-  const int n = static_cast<int>(raw_.size());
+  const int n = static_cast<int>(raw_sid_.size());
   chain_of_.assign(n, -1);
   new_id_.assign(n, -1);
   out.points.clear();
@@ -650,7 +677,7 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
     do {
       chain_of_[cur] = 1;
       ++count;
-      has_strong |= raw_[cur].strong;
+      has_strong |= scan_[raw_sid_[cur]].strong;
       cur = next_[cur];
     } while (cur >= 0 && cur != start);
     if (count < min_len || !has_strong) return;
@@ -663,7 +690,7 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
     cur = start;
     int prev_out = -1;
     do {
-      const Candidate& c = raw_[cur];
+      const Candidate& c = scan_[raw_sid_[cur]];
       const int id = static_cast<int>(out.points.size());
       new_id_[cur] = id;
       EdgePoint p;
@@ -699,8 +726,8 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
   const int kept = static_cast<int>(out.points.size());
   for (int i = 0; i < n; ++i) {
     // Filtered points for debugging: strong ones only (weak ones were never edges).
-    if (new_id_[i] >= 0 || !raw_[i].strong) continue;
-    const Candidate& c = raw_[i];
+    const Candidate& c = scan_[raw_sid_[i]];
+    if (new_id_[i] >= 0 || !c.strong) continue;
     EdgePoint p;
     p.pos_px = Eigen::Vector2f(c.x, c.y);
     p.pos_undist_px = p.pos_px;
@@ -710,7 +737,8 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
     p.filtered = true;
     out.points.push_back(p);
   }
-  for (int i = 0; i < n; ++i) out.index[raw_[i].pix] = new_id_[i];  // -1 unless kept
+  for (int i = 0; i < n; ++i)  // -1 unless kept
+    out.index[scan_[raw_sid_[i]].pix] = new_id_[i];
   stats_.kept_points = kept;
   stats_.chains = static_cast<int>(out.chains.size());
 }
@@ -820,21 +848,14 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   stats_.dog_ms = sw.ms();
 
   sw.restart();
-  // While detecting and linking, out.index holds raw (and weak pool) ids; it is rewritten
-  // with output ids once the chains are built.
-  raw_index_ = out.index.data();
-  raw_width_ = w;
   raw_height_ = h;
   findZeroCrossings(w, h);
   stats_.detect_ms = sw.ms();
 
   sw.restart();
   link(w);
-  for (const Candidate& c : weak_pool_)  // weak points never reached
-    if (raw_index_[c.pix] < -1) raw_index_[c.pix] = -1;
   buildChainsAndFilter(out);
-  raw_index_ = nullptr;
-  stats_.weak_points = static_cast<int>(raw_.size()) - stats_.raw_points;
+  stats_.weak_points = static_cast<int>(raw_sid_.size()) - stats_.raw_points;
   updateController();
   stats_.link_ms = sw.ms();
 

@@ -123,8 +123,10 @@ class EdgeDetector {
   void smooth(const cv::Mat& gray);
   void findZeroCrossings(int width, int height);
   void updateController();
-  int weakPointAt(int x, int y);
-  int promoteWeak(int pix);
+  int scanIdAt(int x, int y) const;
+  int rawId(int sid);
+  int promoteWeak(int sid);
+  int pointAt(int x, int y);
   void link(int width);
   void buildChainsAndFilter(EdgeMap& out);
   void labelWires(EdgeMap& out);
@@ -139,18 +141,22 @@ class EdgeDetector {
   edges_internal::FixedKernel k0_, k1_;
   edges_internal::DualBlur blur_;
   cv::Mat g0_, dog_;            // CV_16SC1, kBlurScale units per grey level
-  std::vector<uint8_t> flags_;  // prefilter result per pixel (rows of flag_stride_ bytes)
+  std::vector<uint8_t> flags_;  // prefilter result of one row (flag_stride_ bytes)
   int flag_stride_ = 0;
   bool use_avx2_ = false;             // batched zero-crossing test on AVX2
   std::vector<float> zc_buf_;         // zero-crossing batch (structure of arrays)
   std::vector<uint8_t> zc_ok_;        // batch results, 1 bit per pixel
   std::vector<int> zc_x_;             // batch pixel columns
-  std::vector<Candidate> weak_pool_;  // accepted weak points not linked yet
-  std::vector<int> work_;             // linker work list (raw ids)
-  std::vector<uint8_t> queued_;       // per raw point: in the work list
-  std::vector<Candidate> raw_;        // strong points in raster order, then weak ones as reached
-  int* raw_index_ = nullptr;  // = out.index while detecting: raw id (flags_ 2), -2-pool id (3)
-  int raw_width_ = 0, raw_height_ = 0;
+  std::vector<Candidate> scan_;       // accepted points (strong and weak), raster order
+  std::vector<int> raw_of_scan_;      // per scan id: raw id, -1 for a weak point not reached
+  std::vector<uint64_t> point_bits_;  // 1 bit per pixel: accepted point (rows of bit_words_)
+  std::vector<int> word_base_;        // per bit-map word: scan id of its first point
+  int bit_words_ = 0;
+  std::vector<int> work_;        // linker work list (raw ids)
+  std::vector<uint8_t> queued_;  // per raw point: in the work list
+  std::vector<int> raw_sid_;     // raw id -> scan id: strong points in raster order, then weak
+                                 // ones as linking reaches them
+  int raw_height_ = 0;
   std::vector<int> fwd_, bwd_;    // link search results per raw point
   std::vector<int> next_, prev_;  // mutual links per raw point
   std::vector<int> chain_of_;     // per raw point: visited by the chain walk
