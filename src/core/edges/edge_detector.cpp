@@ -12,7 +12,7 @@
 #include "thin_wire_vo/core/common/timing.h"
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define TWV_EDGES_MULTIVERSION __attribute__((target_clones("avx2", "default")))
+#define TWV_EDGES_MULTIVERSION __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #define TWV_EDGES_AVX2 1
 #include <immintrin.h>
 #else
@@ -374,7 +374,7 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
         std::memcpy(&word, fl + wx + 8 * k, sizeof(word));
         bits |= ((word * 0x0102040810204080ull) >> 56) << (8 * k);
       }
-      flagged += __builtin_popcountll(bits);
+      flagged += popcount64(bits);
       while (bits != 0) {
         const int x = wx + __builtin_ctzll(bits);
         bits &= bits - 1;
@@ -737,8 +737,17 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
     p.filtered = true;
     out.points.push_back(p);
   }
-  for (int i = 0; i < n; ++i)  // -1 unless kept
-    out.index[scan_[raw_sid_[i]].pix] = new_id_[i];
+  // From here on, point_bits_ marks the kept points only (for the wire label).
+  std::fill(point_bits_.begin(), point_bits_.end(), 0ull);
+  const int width = out.width;
+  for (int i = 0; i < n; ++i) {  // -1 unless kept
+    const int pix = scan_[raw_sid_[i]].pix;
+    out.index[pix] = new_id_[i];
+    if (new_id_[i] >= 0) {
+      const int y = pix / width, x = pix - y * width;
+      point_bits_[static_cast<size_t>(y) * bit_words_ + (x >> 6)] |= 1ull << (x & 63);
+    }
+  }
   stats_.kept_points = kept;
   stats_.chains = static_cast<int>(out.chains.size());
 }
@@ -772,6 +781,9 @@ bool EdgeDetector::hasRidgePartner(const EdgeMap& m, int i, float cos_max, float
         cy += sy;
       }
       if (t > max_width || cx < 0 || cy < 0 || cx >= m.width || cy >= m.height) break;
+      // The kept-point bit map (cache-resident) before the index image.
+      if (!((point_bits_[static_cast<size_t>(cy) * bit_words_ + (cx >> 6)] >> (cx & 63)) & 1))
+        continue;
       const int j = m.index[static_cast<size_t>(cy) * m.width + cx];
       if (j < 0 || m.points[j].chain == p.chain) continue;
       const EdgePoint& q = m.points[j];
@@ -799,12 +811,13 @@ void EdgeDetector::labelWires(EdgeMap& out) {
     // Mean absolute curvature: turning of the normal over short windows / arc length.
     float turn = 0.f, arc = 0.f;
     const int first = ch.first, np = ch.num_points;
+    float ta = 0.f;  // direction at the window start (the previous window's end)
+    if (kCurvWindow < np) ta = std::atan2(out.points[first].grad.y(), out.points[first].grad.x());
     for (int k = 0; k + kCurvWindow < np; k += kCurvWindow) {
-      const EdgePoint& a = out.points[first + k];
       const EdgePoint& b = out.points[first + k + kCurvWindow];
-      const float ta = std::atan2(a.grad.y(), a.grad.x());
       const float tb = std::atan2(b.grad.y(), b.grad.x());
       turn += std::abs(wrapPi(tb - ta));
+      ta = tb;
       float seg = 0.f;
       for (int m = k; m < k + kCurvWindow; ++m)
         seg += (out.points[first + m + 1].pos_px - out.points[first + m].pos_px).norm();

@@ -6,7 +6,7 @@
 
 // Runtime dispatch between an AVX2 build of the hot loops and the baseline (GCC ifunc).
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define TWV_MULTIVERSION __attribute__((target_clones("avx2", "default")))
+#define TWV_MULTIVERSION __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define TWV_MULTIVERSION
 #endif
