@@ -663,6 +663,7 @@ void EdgeDetector::link(int width) {
 // output map: kept points grouped by chain in link order, filtered points after them.
 void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
   const int n = static_cast<int>(raw_sid_.size());
+  const int n_strong = stats_.raw_points;
   chain_of_.assign(n, -1);
   new_id_.assign(n, -1);
   out.points.clear();
@@ -677,7 +678,7 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
     do {
       chain_of_[cur] = 1;
       ++count;
-      has_strong |= scan_[raw_sid_[cur]].strong;
+      has_strong |= cur < n_strong;  // raw ids: the strong points come first
       cur = next_[cur];
     } while (cur >= 0 && cur != start);
     if (count < min_len || !has_strong) return;
@@ -726,8 +727,8 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
   const int kept = static_cast<int>(out.points.size());
   for (int i = 0; i < n; ++i) {
     // Filtered points for debugging: strong ones only (weak ones were never edges).
+    if (new_id_[i] >= 0 || i >= n_strong) continue;
     const Candidate& c = scan_[raw_sid_[i]];
-    if (new_id_[i] >= 0 || !c.strong) continue;
     EdgePoint p;
     p.pos_px = Eigen::Vector2f(c.x, c.y);
     p.pos_undist_px = p.pos_px;
@@ -846,7 +847,9 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   out.height = h;
   out.points.clear();
   out.chains.clear();
-  out.index.assign(static_cast<size_t>(w) * h, -1);
+  // -1 everywhere: all bytes 0xff (memset is much faster than a fill loop).
+  out.index.resize(static_cast<size_t>(w) * h);
+  if (!out.index.empty()) std::memset(out.index.data(), 0xff, out.index.size() * sizeof(int));
   stats_ = EdgeStats();
   stats_.threshold = threshold_;
   stats_.target_points =
