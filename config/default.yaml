@@ -68,6 +68,8 @@ mapping:
   regularize: true  # smooth inverse depth along linked chains (never across discontinuities)
   reg_max_angle_deg: 30  # deg, chain neighbours with larger gradient-direction difference are not averaged
   reg_gate_sigmas: 2  # chain neighbours whose inverse depths differ by more sigmas are not averaged
+  ground_prior: true  # prior depth of a fresh map and of new points from the ground plane (camera height below, gravity or level camera), instead of one constant
+  ground_prior_max_depth_heights: 3  # fresh-map prior depth of points whose ray meets no ground nearer (walls, objects, rays above the horizon), in camera heights
 bootstrap:
   enable: true  # bundle-adjust the first frames of every fresh map (keyframe depths + poses)
   trigger_parallax_rel: 0.04  # solve when the translation from the keyframe x median inverse depth reaches this
@@ -117,6 +119,7 @@ imu:
   gyro_bias_sigma_radps: 0.02  # rad/s, prior sigma of the gyro bias when initialised while moving
   gyro_bias_walk_radps_sqrts: 0.0002  # rad/s/sqrt(s), gyro bias random walk of the bias tracker
   gyro_noise_radps: 0.01  # rad/s, per-sample gyro noise (weight of still-period bias updates)
+  gyro_prior_gain: 100  # factor on the information of the gyro rotation prior in tracking: the edge residuals are not independent (depth errors are shared along chains and across the map), so their summed information overstates the visual rotation's precision by about this much
   visual_rotation_sigma_rad: 0.004  # rad, noise of a frame-to-frame visual rotation (bias tracking)
   bias_outlier_rad: 0.035  # rad, gyro-vs-visual rotation disagreements above this are ignored
   scale_span_min_s: 0.15  # s, shortest span of the velocity-difference triplets of the scale estimator

@@ -36,6 +36,64 @@ void DepthMapper::initialize(double inv_depth, VoFrame* f) const {
   f->has_depth = true;
 }
 
+void DepthMapper::setGround(const Eigen::Vector3d& down_cam, double height_units) {
+  const double n = down_cam.norm();
+  ground_valid_ = params_.ground_prior && n > 0.5 && std::isfinite(n) && height_units > 0.0 &&
+                  std::isfinite(height_units);
+  if (!ground_valid_) return;
+  ground_down_ = down_cam / n;
+  ground_height_ = height_units;
+}
+
+double DepthMapper::groundInvDepth(const Eigen::Vector3d& ray, const Eigen::Vector3d& down,
+                                   double h) const {
+  // A point at z-depth Z along ray r is Z (down . r) below the camera: on the ground when
+  // that equals h. Anything on the ray below the horizon is at most that far; <= 0 at or
+  // above the horizon.
+  return down.dot(ray) / h;
+}
+
+double DepthMapper::initializeGround(const CameraModel& cam, double median_inv_depth, VoFrame* f) {
+  if (!ground_valid_) {
+    const double rho = median_inv_depth > 0 ? median_inv_depth : params_.init_inv_depth;
+    initialize(rho, f);
+    return 0.0;
+  }
+  // Points that do not meet the ground nearer (walls, objects, the sky) get a typical
+  // depth of a few camera heights, with the same relative sigma.
+  const double rho_far = 1.0 / (params_.ground_prior_max_depth_heights * ground_height_);
+  std::vector<float> v;
+  v.reserve(f->edges.points.size());
+  for (EdgePoint& p : f->edges.points) {
+    p.matches = 0;
+    p.match_id = -1;
+    if (p.filtered) {
+      p.inv_depth = p.inv_depth_sigma = std::numeric_limits<float>::quiet_NaN();
+      continue;
+    }
+    const Eigen::Vector3d ray((p.pos_undist_px.x() - cam.cx) / cam.fx,
+                              (p.pos_undist_px.y() - cam.cy) / cam.fy, 1.0);
+    p.inv_depth =
+        static_cast<float>(std::max(rho_far, groundInvDepth(ray, ground_down_, ground_height_)));
+    v.push_back(p.inv_depth);
+  }
+  double med = 0.0;
+  if (!v.empty()) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    med = v[v.size() / 2];
+  }
+  const double k = median_inv_depth > 0 && med > 0 ? median_inv_depth / med : 1.0;
+  for (EdgePoint& p : f->edges.points) {
+    if (p.filtered) continue;
+    p.inv_depth = static_cast<float>(
+        std::min(params_.max_inv_depth, std::max(params_.min_inv_depth, k * p.inv_depth)));
+    p.inv_depth_sigma = static_cast<float>(params_.init_sigma_rel * p.inv_depth);
+  }
+  f->has_depth = true;
+  ground_height_ /= k;  // rho x k = the same ground at height h / k
+  return ground_height_;
+}
+
 double DepthMapper::medianInvDepth(const VoFrame& f, int min_matches) {
   std::vector<float> v;
   v.reserve(f.edges.points.size());
@@ -116,6 +174,12 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
   const int wr = static_cast<int>(std::ceil(params_.warp_prior_radius_px));
   const double sl = params_.localization_sigma_px;
   const double step = std::max(0.2, params_.search_step_px);
+  // Ground in the new frame: down rotates with the camera; the height changes by the
+  // camera's downward displacement (camera centre in prev: -R^T t).
+  const bool ground = ground_valid_;
+  const Eigen::Vector3d down_cur = R * ground_down_;
+  const double h_cur = std::max(0.1 * ground_height_, ground_height_ + ground_down_.dot(Rt * t));
+  const double rho_typ = ground ? 1.0 / (params_.ground_prior_max_depth_heights * h_cur) : 0.0;
   const double half_len = 0.5 * params_.max_search_px;
 
   // Ideal pixel of prev for inverse depth rho of a new point with ray r: the prev-frame
@@ -203,8 +267,15 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
         p.inv_depth_sigma = static_cast<float>(1.5 * prop_sigma_[jw]);
       } else {
         ++st.fresh;
-        p.inv_depth = static_cast<float>(median);
-        p.inv_depth_sigma = static_cast<float>(wide_sigma);
+        // Nothing known: the map's median, but never beyond the ground (new points at
+        // the bottom of the image are near ground points when walking forward).
+        // (Also not beyond the fresh-map typical depth: measured better on the suite than
+        // the median alone for rays above the horizon.)
+        const double rho0 =
+            ground ? std::max({median, rho_typ, groundInvDepth(ray, down_cur, h_cur)}) : median;
+        p.inv_depth = static_cast<float>(rho0);
+        p.inv_depth_sigma =
+            static_cast<float>(ground ? params_.new_point_sigma_rel * rho0 : wide_sigma);
       }
       continue;
     }

@@ -49,6 +49,10 @@ struct VisualOdometry::Impl {
   double carried_inv_depth;                  // median inverse depth carried across re-inits
   RotationPrior prior;
   bool have_prior = false;
+  // Ground prior: down in the VO frame, camera height in visual units (0 = unknown).
+  Eigen::Vector3d down_vis = Eigen::Vector3d::UnitY();
+  double height_units = 0.0;
+  bool first_map = true;  // no map since construction: the units may be chosen (metres)
 
   void forgetVo() {
     have_ref = false;
@@ -63,6 +67,13 @@ struct VisualOdometry::Impl {
     f->buildIndex(params.tracking.pyramid_levels);
     f->has_depth = false;
   }
+  // Ground prior of the mapping from a map whose camera pose is T_vis_map.
+  void setGround(const Eigen::Isometry3d& T_vis_map) {
+    if (params.mapping.ground_prior && height_units > 0)
+      mapper.setGround(T_vis_map.linear().transpose() * down_vis, height_units);
+    else
+      mapper.clearGround();
+  }
   int keptPoints(const VoFrame& f) const {
     int n = 0;
     for (const EdgePoint& p : f.edges.points) n += !p.filtered;
@@ -74,7 +85,21 @@ struct VisualOdometry::Impl {
       have_ref = false;
       return false;
     }
-    mapper.initialize(carried_inv_depth, &work);
+    if (params.mapping.ground_prior) {
+      // Depth prior from the ground plane. With a known camera height in visual units the
+      // prior carries the scale itself (the first map: general/camera_height_m, so visual
+      // units start as metres); otherwise only its shape is used and the median inverse
+      // depth of the last map is kept (no scale jump).
+      if (first_map && !(height_units > 0)) height_units = params.general.camera_height_m;
+      const Eigen::Vector3d down_cam = T_odom_last.linear().transpose() * down_vis;
+      mapper.setGround(down_cam, height_units > 0 ? height_units : 1.0);
+      height_units =
+          mapper.initializeGround(cam, height_units > 0 ? 0.0 : carried_inv_depth, &work);
+      carried_inv_depth = DepthMapper::medianInvDepth(work, 0);
+    } else {
+      mapper.initialize(carried_inv_depth, &work);
+    }
+    first_map = false;
     std::swap(ref, work);
     last = &ref;
     have_ref = true;
@@ -107,6 +132,13 @@ double VisualOdometry::trackingReferenceStamp() const {
   return impl_->have_ref ? impl_->ref.stamp : std::numeric_limits<double>::quiet_NaN();
 }
 
+void VisualOdometry::setGroundHint(const Eigen::Vector3d& down_vis, double scale_m_per_unit) {
+  Impl& m = *impl_;
+  if (down_vis.allFinite() && down_vis.norm() > 0.5) m.down_vis = down_vis.normalized();
+  if (scale_m_per_unit > 0 && std::isfinite(scale_m_per_unit))
+    m.height_units = m.params.general.camera_height_m / scale_m_per_unit;
+}
+
 void VisualOdometry::rescale(double factor) {
   if (!(factor > 0.0) || !std::isfinite(factor)) return;
   Impl& m = *impl_;
@@ -119,6 +151,7 @@ void VisualOdometry::rescale(double factor) {
   m.pose_cov_ref.topRows<3>() *= factor;
   m.pose_cov_ref.leftCols<3>() *= factor;
   m.carried_inv_depth /= factor;
+  m.height_units *= factor;
   for (VoFrame* f : {&m.ref, &m.work})
     for (EdgePoint& p : f->edges.points) {
       p.inv_depth /= static_cast<float>(factor);
@@ -191,6 +224,7 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
     if (ok) {
       const Eigen::Isometry3d& T_cur_kf = tr.T_cur_prev;
       MappingStats ms;
+      m.setGround(m.T_odom_ref);
       m.mapper.update(m.ref, T_cur_kf, m.cam, &m.work, &ms);
       out->map_matched_points = ms.matched;
       out->depth_updates = ms.updated;
@@ -207,6 +241,7 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
         BootstrapResult br;
         if (m.boot.solve(m.cam, &br)) {
           const Eigen::Isometry3d T_cur_boot = br.T_frame_kf.back();
+          m.setGround(m.T_odom_boot);
           m.mapper.update(m.boot.keyframe(), T_cur_boot, m.cam, &m.work, &ms);
           out->map_matched_points = ms.matched;
           out->depth_updates = ms.updated;

@@ -86,9 +86,10 @@ TEST(DepthMapper, ConvergesOnWalkingSequence) {
   const double med = median(rel_err);
   const double p90 = rel_err.empty() ? NAN : rel_err[rel_err.size() * 9 / 10];
   RecordProperty("median_rel_err", std::to_string(med));
-  printf("points %d, matched >=5 frames %d; rel. inverse-depth error median %.4f p90 %.4f; "
-         "median rel sigma %.4f median err/sigma %.3f\n",
-         kept, converged, med, p90, median(sig), median(err_over_sigma));
+  printf(
+      "points %d, matched >=5 frames %d; rel. inverse-depth error median %.4f p90 %.4f; "
+      "median rel sigma %.4f median err/sigma %.3f\n",
+      kept, converged, med, p90, median(sig), median(err_over_sigma));
   EXPECT_GT(converged, kept / 2);
   EXPECT_LT(med, 0.03);
   EXPECT_LT(p90, 0.15);
@@ -124,7 +125,8 @@ TEST(DepthMapper, NoParallaxKeepsPriorAndCountsMatches) {
     if (p.matches != 1) continue;
     ++with_match;
     // Rotation changes a point's z: rho_cur = rho_old / (R * ray_old).z.
-    const Eigen::Vector2d xn = s.cam.pixelToNormalized(old_pts[p.match_id].pos_undist_px.cast<double>());
+    const Eigen::Vector2d xn =
+        s.cam.pixelToNormalized(old_pts[p.match_id].pos_undist_px.cast<double>());
     const double expect = 0.3 / (T1.linear() * Eigen::Vector3d(xn.x(), xn.y(), 1.0)).z();
     if (std::abs(p.inv_depth - expect) > 1e-3) ++bad;
   }
@@ -203,6 +205,88 @@ TEST(DepthMapper, MedianInvDepth) {
   EXPECT_TRUE(m == 0.5 || m == 0.2);
   VoFrame empty;
   EXPECT_EQ(DepthMapper::medianInvDepth(empty, 0), 0.0);
+}
+
+// A frame whose points sit at the given pixels (no chains), for prior tests.
+VoFrame pointsAt(const std::vector<Eigen::Vector2f>& px, const CameraModel& cam) {
+  VoFrame f;
+  f.edges.width = cam.width;
+  f.edges.height = cam.height;
+  for (const Eigen::Vector2f& u : px) {
+    EdgePoint p;
+    p.pos_px = p.pos_undist_px = u;
+    p.grad = Eigen::Vector2f(0.f, 10.f);
+    p.grad_norm = 10.f;
+    f.edges.points.push_back(p);
+    f.normal.push_back(Eigen::Vector2f(0.f, 1.f));
+  }
+  return f;
+}
+
+TEST(DepthMapper, GroundPriorOfAFreshMap) {
+  const CameraModel cam = test::testCamera();
+  MappingParams mp;
+  DepthMapper mapper(mp);
+  // Level camera (down = +y) 1.5 units above the ground: a pixel 150 px below the centre
+  // sees the ground at z = 1.5 * fx / 150 = 4.5; 225 px below at 3. Rays at or above the
+  // horizon get the typical depth (3 heights = 4.5 units).
+  VoFrame f = pointsAt(
+      {{376.f, 240.f + 150.f}, {376.f, 240.f + 225.f}, {376.f, 100.f}, {376.f, 240.f}}, cam);
+  mapper.setGround(Eigen::Vector3d::UnitY(), 1.5);
+  const double h = mapper.initializeGround(cam, 0.0, &f);
+  EXPECT_DOUBLE_EQ(h, 1.5);
+  EXPECT_NEAR(f.edges.points[0].inv_depth, 150.0 / (450.0 * 1.5), 1e-5);
+  EXPECT_NEAR(f.edges.points[1].inv_depth, 225.0 / (450.0 * 1.5), 1e-5);
+  EXPECT_NEAR(f.edges.points[2].inv_depth, 1.0 / (mp.ground_prior_max_depth_heights * 1.5), 1e-5);
+  EXPECT_NEAR(f.edges.points[3].inv_depth, 1.0 / (mp.ground_prior_max_depth_heights * 1.5), 1e-5);
+  for (const EdgePoint& p : f.edges.points) {
+    EXPECT_NEAR(p.inv_depth_sigma, mp.init_sigma_rel * p.inv_depth, 1e-6);
+    EXPECT_EQ(p.matches, 0);
+  }
+  EXPECT_TRUE(f.has_depth);
+
+  // Pitched down by 30 deg: the optical axis itself meets the ground at 1.5 / sin(30 deg).
+  const double a = 30.0 * M_PI / 180.0;
+  VoFrame g = pointsAt({{376.f, 240.f}}, cam);
+  mapper.setGround(Eigen::Vector3d(0.0, std::cos(a), std::sin(a)), 1.5);
+  mapper.initializeGround(cam, 0.0, &g);
+  EXPECT_NEAR(g.edges.points[0].inv_depth, std::sin(a) / 1.5, 1e-5);
+
+  // Shape only, scale kept: the median becomes the given one and the implied height
+  // scales with it (rho x k is the same ground at height h / k).
+  VoFrame k = pointsAt({{376.f, 390.f}, {376.f, 465.f}, {376.f, 100.f}}, cam);
+  mapper.setGround(Eigen::Vector3d::UnitY(), 1.0);
+  const double h2 = mapper.initializeGround(cam, 0.5, &k);
+  EXPECT_NEAR(DepthMapper::medianInvDepth(k, 0), 0.5, 1e-6);
+  const double med_unscaled = 150.0 / 450.0;  // of the three: 1/3, 1/2, 1/3 -> 1/3
+  EXPECT_NEAR(h2, med_unscaled / 0.5, 1e-6);
+
+  // No ground: the constant prior.
+  mapper.clearGround();
+  VoFrame c = pointsAt({{376.f, 390.f}}, cam);
+  EXPECT_EQ(mapper.initializeGround(cam, 0.3, &c), 0.0);
+  EXPECT_NEAR(c.edges.points[0].inv_depth, 0.3, 1e-6);
+}
+
+TEST(DepthMapper, NewPointsAreNeverBeyondTheGround) {
+  // An unmatched new point low in the image (a near ground point entering the view) gets
+  // at least the ground's inverse depth, not the far median of the map.
+  const CameraModel cam = test::testCamera();
+  MappingParams mp;
+  DepthMapper mapper(mp);
+  VoFrame prev = pointsAt({{100.f, 100.f}, {120.f, 100.f}, {140.f, 100.f}}, cam);
+  mapper.initialize(0.1, &prev);  // far map: median depth 10
+  VoFrame cur = pointsAt({{600.f, 465.f}, {600.f, 60.f}}, cam);
+  mapper.setGround(Eigen::Vector3d::UnitY(), 1.5);
+  MappingStats st;
+  mapper.update(prev, Eigen::Isometry3d::Identity(), cam, &cur, &st);
+  EXPECT_EQ(st.fresh, 2);
+  EXPECT_NEAR(cur.edges.points[0].inv_depth, 225.0 / (450.0 * 1.5), 1e-4);  // the ground
+  // Above the horizon: the median, or the fresh-map typical depth (3 heights) if nearer.
+  EXPECT_NEAR(cur.edges.points[1].inv_depth, 1.0 / (mp.ground_prior_max_depth_heights * 1.5), 1e-4);
+  mapper.clearGround();
+  mapper.update(prev, Eigen::Isometry3d::Identity(), cam, &cur, &st);
+  EXPECT_NEAR(cur.edges.points[0].inv_depth, 0.1, 1e-4);
 }
 
 }  // namespace

@@ -26,6 +26,11 @@ PipelineParams voOnly() {
   PipelineParams p;
   p.general.use_imu = false;
   p.general.camera_height_scale = false;
+  // Debug aid: TWV_TEST_CONFIG=file.yaml overrides parameters (for experiments only).
+  if (const char* cfg = getenv("TWV_TEST_CONFIG")) {
+    std::string err;
+    if (!loadParamsYaml(cfg, &p, &err)) ADD_FAILURE() << err;
+  }
   return p;
 }
 
@@ -55,8 +60,8 @@ struct Runner {
 
 // RMS position error after the best scale (both trajectories start at the origin with
 // the same orientation), relative to the path length.
-double scaledErrorPercent(const std::vector<FrameResult>& r, const std::vector<Eigen::Isometry3d>& t,
-                          size_t from = 0) {
+double scaledErrorPercent(const std::vector<FrameResult>& r,
+                          const std::vector<Eigen::Isometry3d>& t, size_t from = 0) {
   double num = 0, den = 0, len = 0;
   for (size_t i = from; i < r.size(); ++i) {
     const Eigen::Vector3d pe = r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation();
@@ -76,8 +81,10 @@ double scaledErrorPercent(const std::vector<FrameResult>& r, const std::vector<E
 }
 
 // KNOWN FAILURE, disabled in CI: the issue-4 accuracy target is not met yet (measured
-// 12.6 % of path and 9.7 deg against < 2 % and < 0.5 deg: depth initialisation of the
-// monocular VO). Run with --gtest_also_run_disabled_tests to see the current figures.
+// 6.5 % of path and 3.4 deg against < 2 % and < 0.5 deg; was 12.6 % / 9.7 deg before the
+// ground-plane depth prior: the initial structure is not forgotten, see
+// MappingOnRenderedWalk in mapping_render_test.cpp). Run with --gtest_also_run_disabled_tests to
+// see the current figures.
 TEST(Pipeline, DISABLED_TracksRenderedWalk) {
   Runner run;
   const int n = 75;
@@ -87,18 +94,22 @@ TEST(Pipeline, DISABLED_TracksRenderedWalk) {
   double max_rot_err_deg = 0;
   for (int k = 1; k < n; ++k) {
     tracked += run.results[k].state == TrackState::kTracking;
-    const Eigen::Matrix3d dR = run.results[k].T_odom_cam.linear() * run.truth[k].linear().transpose();
+    const Eigen::Matrix3d dR =
+        run.results[k].T_odom_cam.linear() * run.truth[k].linear().transpose();
     max_rot_err_deg = std::max(max_rot_err_deg, Eigen::AngleAxisd(dR).angle() * 180 / M_PI);
     if (getenv("TWV_DEBUG")) {
       const FrameResult& r = run.results[k];
       const Eigen::Isometry3d dT = run.results[k - 1].T_odom_cam.inverse() * r.T_odom_cam;
       const Eigen::Isometry3d dG = run.truth[k - 1].inverse() * run.truth[k];
-      printf("k=%d st=%d rot_err %.3f rel_rot_err %.4f t_est %s t_true %s q %.2f inl %d/%d rms %.2f map %d upd %d rho %.3f\n", k,
-             int(r.state), Eigen::AngleAxisd(dR).angle() * 180 / M_PI,
-             Eigen::AngleAxisd(dT.linear() * dG.linear().transpose()).angle() * 180 / M_PI,
-             ::testing::PrintToString(dT.translation().transpose()).c_str(),
-             ::testing::PrintToString(dG.translation().transpose()).c_str(), r.tracking_quality,
-             r.matched_points, r.tracked_points, r.tracking_rms_px, r.map_matched_points, r.depth_updates, r.median_inv_depth);
+      printf(
+          "k=%d st=%d rot_err %.3f rel_rot_err %.4f t_est %s t_true %s q %.2f inl %d/%d rms %.2f "
+          "map %d upd %d rho %.3f\n",
+          k, int(r.state), Eigen::AngleAxisd(dR).angle() * 180 / M_PI,
+          Eigen::AngleAxisd(dT.linear() * dG.linear().transpose()).angle() * 180 / M_PI,
+          ::testing::PrintToString(dT.translation().transpose()).c_str(),
+          ::testing::PrintToString(dG.translation().transpose()).c_str(), r.tracking_quality,
+          r.matched_points, r.tracked_points, r.tracking_rms_px, r.map_matched_points,
+          r.depth_updates, r.median_inv_depth);
     }
   }
   const double err = scaledErrorPercent(run.results, run.truth);
@@ -109,20 +120,26 @@ TEST(Pipeline, DISABLED_TracksRenderedWalk) {
     std::vector<double> ratio;
     for (const EdgePoint& p : run.pipe.edges().points) {
       if (!std::isfinite(p.inv_depth) || p.matches < 3) continue;
-      const Eigen::Vector3d d = T.linear() * Eigen::Vector3d((p.pos_undist_px.x() - run.cam.cx) / run.cam.fx,
-                                                            (p.pos_undist_px.y() - run.cam.cy) / run.cam.fy, 1.0);
+      const Eigen::Vector3d d =
+          T.linear() * Eigen::Vector3d((p.pos_undist_px.x() - run.cam.cx) / run.cam.fx,
+                                       (p.pos_undist_px.y() - run.cam.cy) / run.cam.fy, 1.0);
       const double z = run.scene.hit(T.translation(), d);
       ratio.push_back(p.inv_depth * z);
-      if (ratio.size() % 40 == 0) printf("pt %.1f %.1f m=%d rho %.3f sig %.3f true %.3f\n", p.pos_px.x(), p.pos_px.y(), p.matches, p.inv_depth, p.inv_depth_sigma, 1/z);
+      if (ratio.size() % 40 == 0)
+        printf("pt %.1f %.1f m=%d rho %.3f sig %.3f true %.3f\n", p.pos_px.x(), p.pos_px.y(),
+               p.matches, p.inv_depth, p.inv_depth_sigma, 1 / z);
     }
     std::sort(ratio.begin(), ratio.end());
-    if (!ratio.empty()) printf("rho*z: n %zu p10 %.3f p50 %.3f p90 %.3f\n", ratio.size(), ratio[ratio.size()/10], ratio[ratio.size()/2], ratio[ratio.size()*9/10]);
+    if (!ratio.empty())
+      printf("rho*z: n %zu p10 %.3f p50 %.3f p90 %.3f\n", ratio.size(), ratio[ratio.size() / 10],
+             ratio[ratio.size() / 2], ratio[ratio.size() * 9 / 10]);
   }
-  printf("tracked %d/%d, position error %.2f %% of path, max rotation error %.3f deg, quality %.2f, "
-         "edges %d, inliers %d, map matches %d, ms edges %.2f tracking %.2f mapping %.2f\n",
-         tracked, n - 1, err, max_rot_err_deg, last.tracking_quality, last.edge_points,
-         last.matched_points, last.map_matched_points, last.times.edges, last.times.tracking,
-         last.times.mapping);
+  printf(
+      "tracked %d/%d, position error %.2f %% of path, max rotation error %.3f deg, quality %.2f, "
+      "edges %d, inliers %d, map matches %d, ms edges %.2f tracking %.2f mapping %.2f\n",
+      tracked, n - 1, err, max_rot_err_deg, last.tracking_quality, last.edge_points,
+      last.matched_points, last.map_matched_points, last.times.edges, last.times.tracking,
+      last.times.mapping);
   EXPECT_EQ(tracked, n - 1);
   EXPECT_LT(err, 2.0);
   EXPECT_LT(max_rot_err_deg, 0.5);
@@ -183,7 +200,7 @@ TEST(Pipeline, FiveDroppedFramesStillTracking) {
     EXPECT_EQ(run.results[i].state, TrackState::kTracking) << i;
 }
 
-// KNOWN FAILURE, disabled in CI: accuracy across the gap (measured 13.8 % against < 3 %,
+// KNOWN FAILURE, disabled in CI: accuracy across the gap (measured 7.7 % against < 3 %,
 // the same depth-initialisation error as DISABLED_TracksRenderedWalk).
 TEST(Pipeline, DISABLED_FiveDroppedFramesAccuracy) {
   Runner run;
@@ -213,9 +230,9 @@ TEST(Pipeline, BlackFramesThenTextureRecovers) {
   EXPECT_EQ(run.results.back().state, TrackState::kTracking);
 }
 
-// KNOWN FAILURE, disabled in CI: rotation drift 0.056 deg over 40 still frames against
-// < 0.05 deg (translation drift passes).
-TEST(Pipeline, DISABLED_StaticCameraDoesNotDrift) {
+// Rotation drift over 40 still frames (0.006 deg measured with the ground-plane prior;
+// it was 0.056 deg with the constant prior).
+TEST(Pipeline, StaticCameraDoesNotDrift) {
   Runner run;
   for (int k = 0; k < 40; ++k) {
     cv::Mat img = render(run.scene, run.cam, Eigen::Isometry3d::Identity(), 500 + k);
@@ -251,8 +268,10 @@ TEST(Pipeline, RescaleHookScalesTrajectoryAndDepth) {
   const FrameResult after = run.results.back();
   ASSERT_EQ(after.state, TrackState::kTracking);
   // Motion after the rescale continues at twice the scale.
-  const double d_before = (before.T_odom_cam.translation() - run.results[9].T_odom_cam.translation()).norm();
-  const double d_after = (after.T_odom_cam.translation() - 2.0 * before.T_odom_cam.translation()).norm();
+  const double d_before =
+      (before.T_odom_cam.translation() - run.results[9].T_odom_cam.translation()).norm();
+  const double d_after =
+      (after.T_odom_cam.translation() - 2.0 * before.T_odom_cam.translation()).norm();
   const double t_before = (run.truth[19].translation() - run.truth[9].translation()).norm();
   const double t_after = (run.truth[29].translation() - run.truth[19].translation()).norm();
   EXPECT_NEAR((d_after / t_after) / (d_before / t_before), 2.0, 0.3);
@@ -270,7 +289,9 @@ TEST(Pipeline, ParametersReflectTrackingAndMapping) {
   EXPECT_TRUE(has("mapping/gate_sigmas"));
   EXPECT_TRUE(has("vo/recover_window_s"));
   std::string err;
-  EXPECT_TRUE(loadParamsYamlString("tracking:\n  max_points: 800\nmapping:\n  regularize: false\n", &p, &err)) << err;
+  EXPECT_TRUE(loadParamsYamlString("tracking:\n  max_points: 800\nmapping:\n  regularize: false\n",
+                                   &p, &err))
+      << err;
   EXPECT_EQ(p.tracking.max_points, 800);
   EXPECT_FALSE(p.mapping.regularize);
 }

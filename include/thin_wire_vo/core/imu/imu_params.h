@@ -35,6 +35,7 @@ struct ImuParams {
   double gyro_bias_sigma_radps = 0.02;  // rad/s, prior sigma of the bias without a still period
   double gyro_bias_walk_radps_sqrts = 2e-4;  // rad/s/sqrt(s), bias random walk
   double gyro_noise_radps = 0.01;            // rad/s, per-sample gyro noise (still updates)
+  double gyro_prior_gain = 100.0;  // x the gyro prior's information against the edges (see below)
   double visual_rotation_sigma_rad = 0.004;  // rad, noise of one frame-to-frame visual rotation
   double bias_outlier_rad = 0.035;           // rad, larger gyro-vs-visual disagreement is ignored
   // Metric scale (exponentially forgetting least squares over velocity-difference triplets).
@@ -99,6 +100,10 @@ struct ImuParams {
       "rad/s/sqrt(s), gyro bias random walk of the bias tracker");
     v("gyro_noise_radps", gyro_noise_radps,
       "rad/s, per-sample gyro noise (weight of still-period bias updates)");
+    v("gyro_prior_gain", gyro_prior_gain,
+      "factor on the information of the gyro rotation prior in tracking: the edge residuals are "
+      "not independent (depth errors are shared along chains and across the map), so their "
+      "summed information overstates the visual rotation's precision by about this much");
     v("visual_rotation_sigma_rad", visual_rotation_sigma_rad,
       "rad, noise of a frame-to-frame visual rotation (bias tracking)");
     v("bias_outlier_rad", bias_outlier_rad,

@@ -38,6 +38,8 @@ struct MappingParams {
   bool regularize = true;              // smooth inverse depth along linked chains
   double reg_max_angle_deg = 30.0;     // deg, neighbours with more gradient-direction difference are not averaged
   double reg_gate_sigmas = 2.0;        // neighbours whose depths differ by more sigmas are not averaged
+  bool ground_prior = true;            // fresh depths from the ground plane below the camera (see setGround)
+  double ground_prior_max_depth_heights = 3.0;  // fresh-map depth of points not on a nearer ground, in camera heights
 
   template <class V>
   void visit(V& v) {
@@ -60,6 +62,8 @@ struct MappingParams {
     v("regularize", regularize, "smooth inverse depth along linked chains (never across discontinuities)");
     v("reg_max_angle_deg", reg_max_angle_deg, "deg, chain neighbours with larger gradient-direction difference are not averaged");
     v("reg_gate_sigmas", reg_gate_sigmas, "chain neighbours whose inverse depths differ by more sigmas are not averaged");
+    v("ground_prior", ground_prior, "prior depth of a fresh map and of new points from the ground plane (camera height below, gravity or level camera), instead of one constant");
+    v("ground_prior_max_depth_heights", ground_prior_max_depth_heights, "fresh-map prior depth of points whose ray meets no ground nearer (walls, objects, rays above the horizon), in camera heights");
   }
 };
 
@@ -81,6 +85,24 @@ class DepthMapper {
   // Fresh map: every kept point gets inverse depth `inv_depth` with sigma
   // init_sigma_rel * inv_depth, matches = 0.
   void initialize(double inv_depth, VoFrame* f) const;
+
+  // Ground-plane prior (params.ground_prior): the unit "down" direction in the camera
+  // frame of the map that the next initializeGround()/update() starts from (the fresh
+  // frame, or `prev` of update), and the camera height above the ground in map units.
+  // Without it (or height <= 0) priors are the constant / median inverse depth.
+  void setGround(const Eigen::Vector3d& down_cam, double height_units);
+  void clearGround() { ground_valid_ = false; }
+  // Inverse depth of the ground plane along normalised ray (x, y, 1) of a camera with
+  // unit down direction `down` at height h (a lower bound of the point's inverse depth);
+  // <= 0 for rays at or above the horizon.
+  double groundInvDepth(const Eigen::Vector3d& ray, const Eigen::Vector3d& down, double h) const;
+  // Fresh map from the ground prior: below-horizon rays at the ground, others at the cap,
+  // then scaled so that the median is `median_inv_depth` if that is > 0 (scale kept), else
+  // left in the units of the height. Sigma init_sigma_rel x rho. Falls back to
+  // initialize(median_inv_depth) without a ground (returns 0). Returns the camera height
+  // in the map's units (the set height, or what the median scaling made of it); the
+  // ground is set to that height.
+  double initializeGround(const CameraModel& cam, double median_inv_depth, VoFrame* f);
 
   // Depth of `cur` from `prev` (with depth) and the tracked motion T_cur_prev. cam: ideal
   // pinhole intrinsics. Sets cur->has_depth.
@@ -104,6 +126,9 @@ class DepthMapper {
   std::vector<int> warp_grid_, warp_touched_;
   std::vector<float> reg_rho_;
   int grid_w_ = 0, grid_h_ = 0;
+  bool ground_valid_ = false;
+  Eigen::Vector3d ground_down_ = Eigen::Vector3d::UnitY();
+  double ground_height_ = 0.0;
 };
 
 }  // namespace twv

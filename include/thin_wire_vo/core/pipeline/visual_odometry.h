@@ -39,6 +39,12 @@ class VisualOdometry {
   // Stamp (s) of the frame the next image will be tracked against; NaN if none.
   double trackingReferenceStamp() const;
 
+  // Ground hint for depth priors (mapping/ground_prior): unit "down" direction in the VO
+  // frame, and the metric scale (m per visual unit) if known (NaN otherwise). Without a
+  // hint the first camera is assumed level (down = +y) and the first map is built with
+  // general/camera_height_m, so that visual units start close to metres.
+  void setGroundHint(const Eigen::Vector3d& down_vis, double scale_m_per_unit);
+
   // Multiplies all translations by `factor` and divides all inverse depths by it.
   void rescale(double factor);
 
