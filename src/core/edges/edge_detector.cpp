@@ -164,7 +164,31 @@ struct ZcBatch {
   uint8_t* ok;
 };
 
-inline bool zcLane(const ZcBatch& b, int i, float py, float slope_ratio) {
+// Rows around the batch's row: fine image at y-1, y, y+1, DoG at y (stride in elements).
+struct ZcRows {
+  const int16_t *gm, *g, *gp, *d;
+  int stride;
+};
+
+// Fills the batch inputs for the pixels xs[0..n) of the row (plain version; the AVX2
+// kernel gathers them itself).
+void zcGatherPlain(const ZcRows& r, const int* xs, int n, const ZcBatch& b) {
+  for (int i = 0; i < n; ++i) {
+    const int x = xs[i];
+    const int gxi = r.g[x + 1] - r.g[x - 1], gyi = r.gp[x] - r.gm[x];
+    const float gx = static_cast<float>(gxi), gy = static_cast<float>(gyi);
+    const int step = std::abs(gxi) >= std::abs(gyi) ? 1 : r.stride;
+    const int16_t* c = r.d + x;
+    b.gx[i] = gx;
+    b.gy[i] = gy;
+    b.n2[i] = gx * gx + gy * gy;
+    b.px[i] = static_cast<float>(x);
+    for (int k = 0; k < 5; ++k) b.s[k][i] = c[(k - 2) * step];
+  }
+}
+
+inline bool zcLane(const ZcBatch& b, int i, float py, float slope_ratio, float eval_n2) {
+  if (!(b.n2[i] >= eval_n2)) return false;
   const float gx = b.gx[i], gy = b.gy[i];
   const bool along_x = std::abs(gx) >= std::abs(gy);
   const float g_axis = along_x ? gx : gy;
@@ -198,20 +222,30 @@ inline bool zcLane(const ZcBatch& b, int i, float py, float slope_ratio) {
   return true;
 }
 
-void zcBatchPlain(const ZcBatch& b, int n, float py, float slope_ratio) {
+void zcBatchPlain(const ZcRows& r, const int* xs, const ZcBatch& b, int n, float py,
+                  float slope_ratio, float eval_n2) {
+  zcGatherPlain(r, xs, n, b);
   for (int i0 = 0; i0 < n; i0 += 8) {
     uint8_t bits = 0;
     for (int i = i0; i < std::min(n, i0 + 8); ++i)
-      bits |= static_cast<uint8_t>(zcLane(b, i, py, slope_ratio) << (i - i0));
+      bits |= static_cast<uint8_t>(zcLane(b, i, py, slope_ratio, eval_n2) << (i - i0));
     b.ok[i0 >> 3] = bits;
   }
 }
 
 #ifdef TWV_EDGES_AVX2
+// 16-bit samples through 32-bit gathers at byte offsets (the low half is the sample).
+__attribute__((target("avx2"), always_inline)) inline __m256 gather16(const int16_t* base,
+                                                                      __m256i byte_off) {
+  const __m256i v = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base), byte_off, 1);
+  return _mm256_cvtepi32_ps(_mm256_srai_epi32(_mm256_slli_epi32(v, 16), 16));
+}
+
 // The AVX2 twin of zcLane (+ cubicRoot): both branches of the polarity test computed and
 // blended, the Newton loop's early exit as a lane mask. Inputs padded to a multiple of 8.
-__attribute__((target("avx2"))) void zcBatchAvx2(const ZcBatch& b, int n, float py,
-                                                 float slope_ratio) {
+__attribute__((target("avx2"))) void zcBatchAvx2(const ZcRows& r, const int* xs, const ZcBatch& b,
+                                                 int n, float py, float slope_ratio,
+                                                 float eval_n2) {
   const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.f);
   const __m256 mone = _mm256_set1_ps(-1.f), half = _mm256_set1_ps(0.5f);
   const __m256 mhalf = _mm256_set1_ps(-0.5f), two = _mm256_set1_ps(2.f);
@@ -220,18 +254,41 @@ __attribute__((target("avx2"))) void zcBatchAvx2(const ZcBatch& b, int n, float 
   const __m256 vpy = _mm256_set1_ps(py);
   const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
   const __m256 signmask = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int>(0x80000000u)));
+  const __m256 veval = _mm256_set1_ps(eval_n2);
+  const __m256i vstride = _mm256_set1_epi32(r.stride), vone = _mm256_set1_epi32(1);
   for (int i = 0; i < n; i += 8) {
-    const __m256 gx = _mm256_loadu_ps(b.gx + i), gy = _mm256_loadu_ps(b.gy + i);
+    const __m256i vx = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(xs + i));
+    const __m256i bx = _mm256_add_epi32(vx, vx);  // byte offset of x
+    const __m256i two_b = _mm256_set1_epi32(2);
+    // Integer gradient (exact in float), as zcGatherPlain.
+    const __m256 gx = _mm256_sub_ps(gather16(r.g, _mm256_add_epi32(bx, two_b)),
+                                    gather16(r.g, _mm256_sub_epi32(bx, two_b)));
+    const __m256 gy = _mm256_sub_ps(gather16(r.gp, bx), gather16(r.gm, bx));
+    const __m256 n2 = _mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy));
     const __m256 along =
         _mm256_cmp_ps(_mm256_and_ps(gx, absmask), _mm256_and_ps(gy, absmask), _CMP_GE_OQ);
+    const __m256i step = _mm256_castps_si256(
+        _mm256_blendv_ps(_mm256_castsi256_ps(vstride), _mm256_castsi256_ps(vone), along));
+    const __m256i step_b = _mm256_add_epi32(step, step);  // bytes
+    __m256 sv[5];
+    sv[2] = gather16(r.d, bx);
+    sv[1] = gather16(r.d, _mm256_sub_epi32(bx, step_b));
+    sv[3] = gather16(r.d, _mm256_add_epi32(bx, step_b));
+    sv[0] = gather16(r.d, _mm256_sub_epi32(bx, _mm256_add_epi32(step_b, step_b)));
+    sv[4] = gather16(r.d, _mm256_add_epi32(bx, _mm256_add_epi32(step_b, step_b)));
+    _mm256_storeu_ps(b.gx + i, gx);
+    _mm256_storeu_ps(b.gy + i, gy);
+    _mm256_storeu_ps(b.n2 + i, n2);
+    _mm256_storeu_ps(b.s[2] + i, sv[2]);
     const __m256 g_axis = _mm256_blendv_ps(gy, gx, along);
     const __m256 sgn = _mm256_blendv_ps(mone, one, _mm256_cmp_ps(g_axis, zero, _CMP_GT_OQ));
     __m256 m[5];
-    for (int k = 0; k < 5; ++k) m[k] = _mm256_mul_ps(sgn, _mm256_loadu_ps(b.s[k] + i));
+    for (int k = 0; k < 5; ++k) m[k] = _mm256_mul_ps(sgn, sv[k]);
     // case A: f0 < 0, crossing towards +step; case B: towards -step.
     const __m256 case_a = _mm256_cmp_ps(m[2], zero, _CMP_LT_OQ);
     __m256 valid = _mm256_blendv_ps(_mm256_cmp_ps(m[1], zero, _CMP_LT_OQ),
                                     _mm256_cmp_ps(m[3], zero, _CMP_GT_OQ), case_a);
+    valid = _mm256_and_ps(valid, _mm256_cmp_ps(n2, veval, _CMP_GE_OQ));
     const __m256 q0 = _mm256_blendv_ps(m[0], m[1], case_a);
     const __m256 q1 = _mm256_blendv_ps(m[1], m[2], case_a);
     const __m256 q2 = _mm256_blendv_ps(m[2], m[3], case_a);
@@ -271,7 +328,7 @@ __attribute__((target("avx2"))) void zcBatchAvx2(const ZcBatch& b, int n, float 
                                                   _mm256_cmp_ps(t, half, _CMP_NGT_UQ), case_a));
     t = _mm256_blendv_ps(t_b, t, case_a);
     // Slope test and position.
-    const __m256 norm = _mm256_sqrt_ps(_mm256_loadu_ps(b.n2 + i));
+    const __m256 norm = _mm256_sqrt_ps(n2);
     const __m256 inv = _mm256_div_ps(one, norm);
     const __m256 nx = _mm256_mul_ps(gx, inv), ny = _mm256_mul_ps(gy, inv);
     const __m256 cos_axis = _mm256_and_ps(_mm256_blendv_ps(ny, nx, along), absmask);
@@ -279,7 +336,7 @@ __attribute__((target("avx2"))) void zcBatchAvx2(const ZcBatch& b, int n, float 
         valid,
         _mm256_cmp_ps(slope, _mm256_mul_ps(_mm256_mul_ps(ratio, norm), cos_axis), _CMP_NLE_UQ));
     const __m256 dist = _mm256_mul_ps(_mm256_mul_ps(sgn, t), cos_axis);
-    _mm256_storeu_ps(b.ox + i, _mm256_add_ps(_mm256_loadu_ps(b.px + i), _mm256_mul_ps(dist, nx)));
+    _mm256_storeu_ps(b.ox + i, _mm256_add_ps(_mm256_cvtepi32_ps(vx), _mm256_mul_ps(dist, nx)));
     _mm256_storeu_ps(b.oy + i, _mm256_add_ps(vpy, _mm256_mul_ps(dist, ny)));
     _mm256_storeu_ps(b.onx + i, nx);
     _mm256_storeu_ps(b.ony + i, ny);
@@ -300,9 +357,7 @@ __attribute__((target("avx2"))) void zcBatchAvx2(const ZcBatch& b, int n, float 
 // counts (word_base_): the scan id of a pixel is a rank in the bit map, so the linker needs no
 // per-pixel index image (which would not stay in cache).
 void EdgeDetector::findZeroCrossings(int width, int height) {
-  raw_sid_.clear();
-  scan_.clear();
-  raw_of_scan_.clear();
+  // scan_ / raw_of_scan_ / raw_sid_ are sized as needed and written by index.
   std::fill(hist_.begin(), hist_.end(), 0u);
   const float th = static_cast<float>(threshold_);
   const float lo =
@@ -322,8 +377,8 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       static_cast<float>(params_.dog_slope_ratio) * (edges_internal::kBlurScale / kGradUnit);
   const int stride = static_cast<int>(dog_.step1());
   flag_stride_ = (width + 7) / 8 * 8;  // whole 8-byte words per row
-  // One row of prefilter flags (borders stay 0).
-  if (flags_.size() != static_cast<size_t>(flag_stride_)) flags_.assign(flag_stride_, 0);
+  // Two rows of prefilter flags (borders stay 0).
+  if (flags_.size() != static_cast<size_t>(2 * flag_stride_)) flags_.assign(2 * flag_stride_, 0);
   // Bit map rows: whole 64-bit words plus one (3-bit windows read two words).
   bit_words_ = (width + 63) / 64 + 1;
   const size_t bit_size = static_cast<size_t>(bit_words_) * height;
@@ -349,6 +404,14 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   int* xs = zc_x_.data();
   constexpr float kInvGrad = 1.f / kGradUnit;
   int candidates = 0, flagged = 0;
+  int ns = 0, nr = 0;  // scan ids and raw ids used
+  auto prefilter = [&](int yy) {
+    prefilterRow(g0_.ptr<int16_t>(yy - 1), g0_.ptr<int16_t>(yy), g0_.ptr<int16_t>(yy + 1),
+                 dog_.ptr<int16_t>(yy - 1), dog_.ptr<int16_t>(yy), dog_.ptr<int16_t>(yy + 1), 2,
+                 width - 2, (yy % kSubRows) == 0 ? lo_l1 : weak_l1,
+                 flags_.data() + (yy & 1) * flag_stride_);
+  };
+  if (height > 4) prefilter(2);
   for (int y = 2; y + 2 < height; ++y) {
     const bool sampled = (y % kSubRows) == 0;
     const float min_n2 = sampled ? lo2 : th2;       // evaluated for the controller
@@ -357,13 +420,24 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
     const int16_t* g = g0_.ptr<int16_t>(y);
     const int16_t* gp = g0_.ptr<int16_t>(y + 1);
     const int16_t* drow = dog_.ptr<int16_t>(y);
-    uint8_t* fl = flags_.data();
+    // Flags of this row were computed one row ahead (reading bytes just written by wide
+    // vector stores would stall on store forwarding).
+    const uint8_t* fl = flags_.data() + (y & 1) * flag_stride_;
+    if (y + 3 < height) prefilter(y + 1);
     uint64_t* row_bits = point_bits_.data() + static_cast<size_t>(y) * bit_words_;
     int* row_base = word_base_.data() + static_cast<size_t>(y) * bit_words_;
-    const int row_first = static_cast<int>(scan_.size());
-    prefilterRow(gm, g, gp, dog_.ptr<int16_t>(y - 1), drow, dog_.ptr<int16_t>(y + 1), 2, width - 2,
-                 sampled ? lo_l1 : weak_l1, fl);
-    // Gather the flagged pixels above eval_n2 into the batch (branch-free compaction).
+    const int row_first = ns;
+    // Room for every pixel of the row in the point lists (grows only the first times).
+    if (scan_.size() < static_cast<size_t>(ns + width)) {
+      scan_.resize(std::max(scan_.size() * 2, static_cast<size_t>(ns + width)));
+      raw_of_scan_.resize(scan_.size());
+    }
+    if (raw_sid_.size() < static_cast<size_t>(nr + width))
+      raw_sid_.resize(std::max(raw_sid_.size() * 2, static_cast<size_t>(nr + width)));
+    Candidate* out_c = scan_.data();
+    int* out_raw = raw_of_scan_.data();
+    int* out_sid = raw_sid_.data();
+    // The flagged pixels' columns (all evaluated; the test rejects those below eval_n2).
     int n = 0;
     for (int wx = 0; wx < width; wx += 64) {
       // Flags are 0/1 bytes: one bit per pixel for the next 64 (the multiply gathers the
@@ -374,43 +448,24 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
         std::memcpy(&word, fl + wx + 8 * k, sizeof(word));
         bits |= ((word * 0x0102040810204080ull) >> 56) << (8 * k);
       }
-      flagged += popcount64(bits);
       while (bits != 0) {
-        const int x = wx + __builtin_ctzll(bits);
+        xs[n++] = wx + __builtin_ctzll(bits);
         bits &= bits - 1;
-        const int gxi = g[x + 1] - g[x - 1], gyi = gp[x] - gm[x];
-        const float gx = static_cast<float>(gxi), gy = static_cast<float>(gyi);
-        const float n2 = gx * gx + gy * gy;
-        const int step = std::abs(gxi) >= std::abs(gyi) ? 1 : stride;
-        const int16_t* c = drow + x;
-        b.gx[n] = gx;
-        b.gy[n] = gy;
-        b.n2[n] = n2;
-        b.px[n] = static_cast<float>(x);
-        b.s[0][n] = c[-2 * step];
-        b.s[1][n] = c[-step];
-        b.s[2][n] = c[0];
-        b.s[3][n] = c[step];
-        b.s[4][n] = c[2 * step];
-        xs[n] = x;
-        const bool keep = n2 >= eval_n2;
-        fl[x] = keep;
-        n += keep;
       }
     }
+    flagged += n;
     if (n == 0) {
       for (int k = 0; k < bit_words_; ++k) row_base[k] = row_first;
       continue;
     }
-    for (int i = n; i < ((n + 7) & ~7); ++i) {  // padding lanes: results unused
-      for (float** fp : fields) (*fp)[i] = 0.f;
-    }
+    for (int i = n; i < ((n + 7) & ~7); ++i) xs[i] = 2;  // padding lanes: results unused
+    const ZcRows rows{gm, g, gp, drow, stride};
 #ifdef TWV_EDGES_AVX2
     if (use_avx2_)
-      zcBatchAvx2(b, n, static_cast<float>(y), slope_ratio);
+      zcBatchAvx2(rows, xs, b, n, static_cast<float>(y), slope_ratio, eval_n2);
     else
 #endif
-      zcBatchPlain(b, n, static_cast<float>(y), slope_ratio);
+      zcBatchPlain(rows, xs, b, n, static_cast<float>(y), slope_ratio, eval_n2);
     for (int i = 0; i < n; ++i) {
       const int x = xs[i];
       if (!((b.ok[i >> 3] >> (i & 7)) & 1)) continue;
@@ -423,24 +478,24 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] +=
           counted ? (above ? 1 : kSubRows) : 0;
       if (!above && n2 < weak2) continue;
-      const int pix = y * width + x;
-      const Candidate c{b.ox[i],
-                        b.oy[i],
-                        b.onx[i],
-                        b.ony[i],
-                        b.gx[i] * kInvGrad,
-                        b.gy[i] * kInvGrad,
-                        b.onorm[i] * kInvGrad,
-                        b.s[2][i] * (1.f / edges_internal::kBlurScale),
-                        pix,
-                        above};
-      // Branch-free: strong or weak is hard to predict.
+      // Fields written in place (a Candidate built and copied would stall on store
+      // forwarding); strong or weak, hard to predict, is handled without a branch.
+      Candidate& c = out_c[ns];
+      c.x = b.ox[i];
+      c.y = b.oy[i];
+      c.nx = b.onx[i];
+      c.ny = b.ony[i];
+      c.gx = b.gx[i] * kInvGrad;
+      c.gy = b.gy[i] * kInvGrad;
+      c.norm = b.onorm[i] * kInvGrad;
+      c.dog = b.s[2][i] * (1.f / edges_internal::kBlurScale);
+      c.pix = y * width + x;
+      c.strong = above;
       row_bits[x >> 6] |= 1ull << (x & 63);
-      const int sid = static_cast<int>(scan_.size());
-      raw_of_scan_.push_back(above ? static_cast<int>(raw_sid_.size()) : -1);
-      raw_sid_.push_back(sid);
-      raw_sid_.resize(raw_sid_.size() - !above);
-      scan_.push_back(c);
+      out_raw[ns] = above ? nr : -1;
+      out_sid[nr] = ns;
+      nr += above;
+      ++ns;
     }
     // Prefix counts: scan id of the first point of each word.
     int base = row_first;
@@ -449,9 +504,10 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       base += popcount64(row_bits[k]);
     }
   }
+  raw_sid_.resize(nr);  // weak points are appended as linking reaches them
   stats_.candidates = candidates;
   stats_.prefiltered = flagged;
-  stats_.raw_points = static_cast<int>(raw_sid_.size());
+  stats_.raw_points = nr;
 }
 
 // Scan id of the point at a pixel (a rank in the bit map), -1 if none.
