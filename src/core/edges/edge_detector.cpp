@@ -466,20 +466,22 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
     else
 #endif
       zcBatchPlain(rows, xs, b, n, static_cast<float>(y), slope_ratio, eval_n2);
+    // Results, without branches (pass / fail and strong / weak are hard to predict): every
+    // lane is written at the next free slot, which only a kept point then claims.
     for (int i = 0; i < n; ++i) {
       const int x = xs[i];
-      if (!((b.ok[i >> 3] >> (i & 7)) & 1)) continue;
+      const bool ok = (b.ok[i >> 3] >> (i & 7)) & 1;
       const float n2 = b.n2[i];
-      const bool above = n2 >= th2;
-      // Controller histogram, branch-free (weight 0 below its floor).
-      const bool counted = n2 >= min_n2;
+      const bool above = ok && n2 >= th2;
+      // Controller histogram (weight 0 below its floor or for a failed test).
+      const bool counted = ok && n2 >= min_n2;
       candidates += counted;
       const int64_t bin = (static_cast<int64_t>(floatBits(n2)) - lo2_bits) >> kHistShift;
       hist_[std::min<int64_t>(std::max<int64_t>(bin, 0), kHistBins - 1)] +=
           counted ? (above ? 1 : kSubRows) : 0;
-      if (!above && n2 < weak2) continue;
+      const bool keep = above || (ok && n2 >= weak2);
       // Fields written in place (a Candidate built and copied would stall on store
-      // forwarding); strong or weak, hard to predict, is handled without a branch.
+      // forwarding).
       Candidate& c = out_c[ns];
       c.x = b.ox[i];
       c.y = b.oy[i];
@@ -491,11 +493,11 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       c.dog = b.s[2][i] * (1.f / edges_internal::kBlurScale);
       c.pix = y * width + x;
       c.strong = above;
-      row_bits[x >> 6] |= 1ull << (x & 63);
+      row_bits[x >> 6] |= static_cast<uint64_t>(keep) << (x & 63);
       out_raw[ns] = above ? nr : -1;
       out_sid[nr] = ns;
       nr += above;
-      ++ns;
+      ns += keep;
     }
     // Prefix counts: scan id of the first point of each word.
     int base = row_first;
