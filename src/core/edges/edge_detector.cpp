@@ -76,6 +76,8 @@ EdgeDetector::EdgeDetector(const EdgeParams& params)
   k1_ = edges_internal::makeKernel(params.sigma1);
   hist_.assign(kHistBins, 0);
 #ifdef TWV_EDGES_AVX2
+  // TWV_EDGES_NO_AVX2 (set in the environment) forces the plain zero-crossing test, to
+  // check that both give the same points.
   use_avx2_ = __builtin_cpu_supports("avx2") && !std::getenv("TWV_EDGES_NO_AVX2");
 #endif
 }

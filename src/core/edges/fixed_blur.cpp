@@ -4,11 +4,17 @@
 #include <cmath>
 #include <stdexcept>
 
-// Runtime dispatch between an AVX2 build of the hot loops and the baseline (GCC ifunc).
+// Runtime dispatch between AVX-512 (x86-64-v4), AVX2 and baseline builds of the hot loops
+// (GCC ifunc).
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #define TWV_MULTIVERSION __attribute__((target_clones("arch=x86-64-v4", "avx2", "default")))
 #else
 #define TWV_MULTIVERSION
+#endif
+#if defined(__GNUC__) && !defined(__clang__)
+#define TWV_IVDEP _Pragma("GCC ivdep")  // row pointers never alias the output row
+#else
+#define TWV_IVDEP
 #endif
 
 namespace twv {
@@ -16,7 +22,7 @@ namespace edges_internal {
 namespace {
 
 // Building blocks of the passes, each one vectorisable loop over a row (separate
-// functions so that the restrict qualifiers hold and each gets its AVX2 clone).
+// functions so that the restrict qualifiers hold and each gets its vector clones).
 TWV_MULTIVERSION __attribute__((noinline)) void mulRow(const uint16_t* __restrict c, int w,
                                                        uint16_t t, uint16_t* __restrict out) {
   for (int x = 0; x < w; ++x) out[x] = static_cast<uint16_t>(t * c[x]);
@@ -86,7 +92,7 @@ __attribute__((always_inline)) inline void verticalFused(const uint16_t* const* 
   const uint16_t* r[2 * R + 1];
   for (int k = 0; k <= R; ++k) t[k] = taps[k];
   for (int k = 0; k <= 2 * R; ++k) r[k] = rows[k];
-#pragma GCC ivdep
+  TWV_IVDEP
   for (int x = 0; x < w; ++x) {
     uint16_t s = mulhi(r[R][x], t[0]);
     for (int k = 1; k <= R; ++k)

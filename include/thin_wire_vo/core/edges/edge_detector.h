@@ -141,16 +141,20 @@ class EdgeDetector {
   edges_internal::FixedKernel k0_, k1_;
   edges_internal::DualBlur blur_;
   cv::Mat g0_, dog_;            // CV_16SC1, kBlurScale units per grey level
-  std::vector<uint8_t> flags_;  // prefilter result of one row (flag_stride_ bytes)
+  std::vector<uint8_t> flags_;  // prefilter result of two rows (flag_stride_ bytes each)
   int flag_stride_ = 0;
-  bool use_avx2_ = false;             // batched zero-crossing test on AVX2
-  std::vector<float> zc_buf_;         // zero-crossing batch (structure of arrays)
-  std::vector<uint8_t> zc_ok_;        // batch results, 1 bit per pixel
-  std::vector<int> zc_x_;             // batch pixel columns
-  std::vector<Candidate> scan_;       // accepted points (strong and weak), raster order
-  std::vector<int> raw_of_scan_;      // per scan id: raw id, -1 for a weak point not reached
-  std::vector<uint64_t> point_bits_;  // 1 bit per pixel: accepted point (rows of bit_words_)
-  std::vector<int> word_base_;        // per bit-map word: scan id of its first point
+  bool use_avx2_ = false;       // batched zero-crossing test on AVX2
+  std::vector<float> zc_buf_;   // zero-crossing batch (structure of arrays)
+  std::vector<uint8_t> zc_ok_;  // batch results, 1 bit per pixel
+  std::vector<int> zc_x_;       // batch pixel columns
+  // Accepted points (strong and weak) in raster order, by scan id (sized for at least the
+  // points of the frame: only the first ones are valid).
+  std::vector<Candidate> scan_;
+  std::vector<int> raw_of_scan_;  // per scan id: raw id, -1 for a weak point not reached
+  // 1 bit per pixel, rows of bit_words_: accepted point (until the chains are built), then
+  // kept point (for the wire label).
+  std::vector<uint64_t> point_bits_;
+  std::vector<int> word_base_;  // per bit-map word: scan id of its first point
   int bit_words_ = 0;
   std::vector<int> work_;        // linker work list (raw ids)
   std::vector<uint8_t> queued_;  // per raw point: in the work list

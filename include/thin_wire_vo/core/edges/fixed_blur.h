@@ -2,7 +2,7 @@
 // Two kernels are applied to one 8-bit image in a single sweep, producing the fine image
 // and the DoG as int16 at kBlurScale units per grey level. Plain loops written so that
 // the compiler vectorises them (16-bit lanes: modular adds, mullo / mulhi), compiled for
-// AVX2 and the baseline with runtime dispatch. No allocation once sized.
+// AVX-512 (x86-64-v4), AVX2 and the baseline with runtime dispatch. No allocation once sized.
 #pragma once
 
 #include <cstdint>
