@@ -79,6 +79,8 @@ EdgeDetector::EdgeDetector(const EdgeParams& params)
   // TWV_EDGES_NO_AVX2 (set in the environment) forces the plain zero-crossing test, to
   // check that both give the same points.
   use_avx2_ = __builtin_cpu_supports("avx2") && !std::getenv("TWV_EDGES_NO_AVX2");
+  use_avx512_ = use_avx2_ && __builtin_cpu_supports("avx512f") &&
+                __builtin_cpu_supports("avx512dq") && !std::getenv("TWV_EDGES_NO_AVX512");
 #endif
 }
 
@@ -346,6 +348,115 @@ __attribute__((target("avx2"))) void zcBatchAvx2(const ZcRows& r, const int* xs,
     b.ok[i >> 3] = static_cast<uint8_t>(_mm256_movemask_ps(valid));
   }
 }
+
+// The same test on 16 lanes (AVX-512: masks instead of blend vectors; same operations).
+// GCC 12's AVX-512 headers start some intrinsics from an "undefined" vector, which
+// -Wmaybe-uninitialized reports once inlined: silenced for these two functions.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+__attribute__((target("avx512f,avx512dq"), always_inline)) inline __m512 gather16x16(
+    const int16_t* base, __m512i byte_off) {
+  const __m512i v = _mm512_i32gather_epi32(byte_off, reinterpret_cast<const int*>(base), 1);
+  return _mm512_cvtepi32_ps(_mm512_srai_epi32(_mm512_slli_epi32(v, 16), 16));
+}
+
+// No FP contraction: AVX-512 implies FMA in GCC, and a fused multiply-add would round
+// differently from the plain and AVX2 versions.
+__attribute__((target("avx512f,avx512dq"), optimize("fp-contract=off"))) void zcBatchAvx512(
+    const ZcRows& r, const int* xs, const ZcBatch& b, int n, float py, float slope_ratio,
+    float eval_n2) {
+  const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.f);
+  const __m512 mone = _mm512_set1_ps(-1.f), half = _mm512_set1_ps(0.5f);
+  const __m512 mhalf = _mm512_set1_ps(-0.5f), two = _mm512_set1_ps(2.f);
+  const __m512 three = _mm512_set1_ps(3.f), third = _mm512_set1_ps(1.f / 3.f);
+  const __m512 sixth = _mm512_set1_ps(1.f / 6.f), ratio = _mm512_set1_ps(slope_ratio);
+  const __m512 vpy = _mm512_set1_ps(py), veval = _mm512_set1_ps(eval_n2);
+  const __m512 signmask = _mm512_castsi512_ps(_mm512_set1_epi32(static_cast<int>(0x80000000u)));
+  const __m512i vstride = _mm512_set1_epi32(r.stride), vone = _mm512_set1_epi32(1);
+  const __m512i two_b = _mm512_set1_epi32(2);
+  for (int i = 0; i < n; i += 16) {
+    const __m512i vx = _mm512_loadu_si512(xs + i);
+    const __m512i bx = _mm512_add_epi32(vx, vx);
+    const __m512 gx = _mm512_sub_ps(gather16x16(r.g, _mm512_add_epi32(bx, two_b)),
+                                    gather16x16(r.g, _mm512_sub_epi32(bx, two_b)));
+    const __m512 gy = _mm512_sub_ps(gather16x16(r.gp, bx), gather16x16(r.gm, bx));
+    const __m512 n2 = _mm512_add_ps(_mm512_mul_ps(gx, gx), _mm512_mul_ps(gy, gy));
+    const __mmask16 along = _mm512_cmp_ps_mask(_mm512_abs_ps(gx), _mm512_abs_ps(gy), _CMP_GE_OQ);
+    const __m512i step = _mm512_mask_blend_epi32(along, vstride, vone);
+    const __m512i step_b = _mm512_add_epi32(step, step);
+    __m512 sv[5];
+    sv[2] = gather16x16(r.d, bx);
+    sv[1] = gather16x16(r.d, _mm512_sub_epi32(bx, step_b));
+    sv[3] = gather16x16(r.d, _mm512_add_epi32(bx, step_b));
+    sv[0] = gather16x16(r.d, _mm512_sub_epi32(bx, _mm512_add_epi32(step_b, step_b)));
+    sv[4] = gather16x16(r.d, _mm512_add_epi32(bx, _mm512_add_epi32(step_b, step_b)));
+    _mm512_storeu_ps(b.gx + i, gx);
+    _mm512_storeu_ps(b.gy + i, gy);
+    _mm512_storeu_ps(b.n2 + i, n2);
+    _mm512_storeu_ps(b.s[2] + i, sv[2]);
+    const __m512 g_axis = _mm512_mask_blend_ps(along, gy, gx);
+    const __m512 sgn =
+        _mm512_mask_blend_ps(_mm512_cmp_ps_mask(g_axis, zero, _CMP_GT_OQ), mone, one);
+    __m512 m[5];
+    for (int k = 0; k < 5; ++k) m[k] = _mm512_mul_ps(sgn, sv[k]);
+    const __mmask16 case_a = _mm512_cmp_ps_mask(m[2], zero, _CMP_LT_OQ);
+    __mmask16 valid = (case_a & _mm512_cmp_ps_mask(m[3], zero, _CMP_GT_OQ)) |
+                      (~case_a & _mm512_cmp_ps_mask(m[1], zero, _CMP_LT_OQ));
+    valid &= _mm512_cmp_ps_mask(n2, veval, _CMP_GE_OQ);
+    const __m512 q0 = _mm512_mask_blend_ps(case_a, m[0], m[1]);
+    const __m512 q1 = _mm512_mask_blend_ps(case_a, m[1], m[2]);
+    const __m512 q2 = _mm512_mask_blend_ps(case_a, m[2], m[3]);
+    const __m512 q3 = _mm512_mask_blend_ps(case_a, m[3], m[4]);
+    const __m512 c0 = q1;
+    const __m512 c1 =
+        _mm512_sub_ps(_mm512_add_ps(_mm512_sub_ps(_mm512_mul_ps(_mm512_xor_ps(q0, signmask), third),
+                                                  _mm512_mul_ps(half, q1)),
+                                    q2),
+                      _mm512_mul_ps(q3, sixth));
+    const __m512 c2 = _mm512_sub_ps(_mm512_mul_ps(half, _mm512_add_ps(q0, q2)), q1);
+    const __m512 c3 = _mm512_add_ps(_mm512_mul_ps(_mm512_sub_ps(q3, q0), sixth),
+                                    _mm512_mul_ps(half, _mm512_sub_ps(q1, q2)));
+    const __m512 t_lin = _mm512_div_ps(q1, _mm512_sub_ps(q1, q2));
+    const __m512 c2x2 = _mm512_mul_ps(two, c2);
+#define TWV_DERIV(t) \
+  _mm512_add_ps(c1,  \
+                _mm512_mul_ps(t, _mm512_add_ps(c2x2, _mm512_mul_ps(_mm512_mul_ps(three, t), c3))))
+    __m512 t = t_lin;
+    __mmask16 active = 0xffff;
+    for (int it = 0; it < 2; ++it) {
+      const __m512 f = _mm512_add_ps(
+          c0, _mm512_mul_ps(
+                  t, _mm512_add_ps(c1, _mm512_mul_ps(t, _mm512_add_ps(c2, _mm512_mul_ps(t, c3))))));
+      const __m512 d = TWV_DERIV(t);
+      active &= _mm512_cmp_ps_mask(d, zero, _CMP_GT_OQ);
+      t = _mm512_mask_blend_ps(active, t, _mm512_sub_ps(t, _mm512_div_ps(f, d)));
+    }
+    const __mmask16 in01 =
+        _mm512_cmp_ps_mask(t, zero, _CMP_GE_OQ) & _mm512_cmp_ps_mask(t, one, _CMP_LE_OQ);
+    t = _mm512_mask_blend_ps(in01, t_lin, t);
+    const __m512 slope = TWV_DERIV(t);
+#undef TWV_DERIV
+    const __m512 t_b = _mm512_sub_ps(t, one);
+    valid &= (case_a & _mm512_cmp_ps_mask(t, half, _CMP_NGT_UQ)) |
+             (~case_a & _mm512_cmp_ps_mask(t_b, mhalf, _CMP_NLE_UQ));
+    t = _mm512_mask_blend_ps(case_a, t_b, t);
+    const __m512 norm = _mm512_sqrt_ps(n2);
+    const __m512 inv = _mm512_div_ps(one, norm);
+    const __m512 nx = _mm512_mul_ps(gx, inv), ny = _mm512_mul_ps(gy, inv);
+    const __m512 cos_axis = _mm512_abs_ps(_mm512_mask_blend_ps(along, ny, nx));
+    valid &=
+        _mm512_cmp_ps_mask(slope, _mm512_mul_ps(_mm512_mul_ps(ratio, norm), cos_axis), _CMP_NLE_UQ);
+    const __m512 dist = _mm512_mul_ps(_mm512_mul_ps(sgn, t), cos_axis);
+    _mm512_storeu_ps(b.ox + i, _mm512_add_ps(_mm512_cvtepi32_ps(vx), _mm512_mul_ps(dist, nx)));
+    _mm512_storeu_ps(b.oy + i, _mm512_add_ps(vpy, _mm512_mul_ps(dist, ny)));
+    _mm512_storeu_ps(b.onx + i, nx);
+    _mm512_storeu_ps(b.ony + i, ny);
+    _mm512_storeu_ps(b.onorm + i, norm);
+    const uint16_t bits = static_cast<uint16_t>(valid);
+    std::memcpy(b.ok + (i >> 3), &bits, sizeof(bits));
+  }
+}
+#pragma GCC diagnostic pop
 #endif
 
 }  // namespace
@@ -389,7 +500,7 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   std::fill(point_bits_.begin(), point_bits_.end(), 0ull);
   std::fill(word_base_.begin(), word_base_.end(), 0);
   // Batch buffers: up to one row of pixels, padded to whole groups of 8.
-  const int cap = flag_stride_ + 8;
+  const int cap = flag_stride_ + 16;
   constexpr int kFields = 15;
   if (zc_buf_.size() < static_cast<size_t>(cap) * kFields) zc_buf_.resize(cap * kFields);
   if (zc_ok_.size() < static_cast<size_t>(cap / 8 + 1)) zc_ok_.resize(cap / 8 + 1);
@@ -460,10 +571,12 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
       for (int k = 0; k < bit_words_; ++k) row_base[k] = row_first;
       continue;
     }
-    for (int i = n; i < ((n + 7) & ~7); ++i) xs[i] = 2;  // padding lanes: results unused
+    for (int i = n; i < ((n + 15) & ~15); ++i) xs[i] = 2;  // padding lanes: results unused
     const ZcRows rows{gm, g, gp, drow, stride};
 #ifdef TWV_EDGES_AVX2
-    if (use_avx2_)
+    if (use_avx512_)
+      zcBatchAvx512(rows, xs, b, n, static_cast<float>(y), slope_ratio, eval_n2);
+    else if (use_avx2_)
       zcBatchAvx2(rows, xs, b, n, static_cast<float>(y), slope_ratio, eval_n2);
     else
 #endif

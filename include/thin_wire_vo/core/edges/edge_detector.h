@@ -143,10 +143,10 @@ class EdgeDetector {
   cv::Mat g0_, dog_;            // CV_16SC1, kBlurScale units per grey level
   std::vector<uint8_t> flags_;  // prefilter result of two rows (flag_stride_ bytes each)
   int flag_stride_ = 0;
-  bool use_avx2_ = false;       // batched zero-crossing test on AVX2
-  std::vector<float> zc_buf_;   // zero-crossing batch (structure of arrays)
-  std::vector<uint8_t> zc_ok_;  // batch results, 1 bit per pixel
-  std::vector<int> zc_x_;       // batch pixel columns
+  bool use_avx2_ = false, use_avx512_ = false;  // batched zero-crossing test: AVX2 / AVX-512
+  std::vector<float> zc_buf_;                   // zero-crossing batch (structure of arrays)
+  std::vector<uint8_t> zc_ok_;                  // batch results, 1 bit per pixel
+  std::vector<int> zc_x_;                       // batch pixel columns
   // Accepted points (strong and weak) in raster order, by scan id (sized for at least the
   // points of the frame: only the first ones are valid).
   std::vector<Candidate> scan_;
