@@ -80,7 +80,8 @@ EdgeDetector::EdgeDetector(const EdgeParams& params)
   // check that both give the same points.
   use_avx2_ = __builtin_cpu_supports("avx2") && !std::getenv("TWV_EDGES_NO_AVX2");
   use_avx512_ = use_avx2_ && __builtin_cpu_supports("avx512f") &&
-                __builtin_cpu_supports("avx512dq") && !std::getenv("TWV_EDGES_NO_AVX512");
+                __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512bw") &&
+                __builtin_cpu_supports("popcnt") && !std::getenv("TWV_EDGES_NO_AVX512");
 #endif
 }
 
@@ -456,6 +457,27 @@ __attribute__((target("avx512f,avx512dq"), optimize("fp-contract=off"))) void zc
     std::memcpy(b.ok + (i >> 3), &bits, sizeof(bits));
   }
 }
+
+// Columns of the non-zero flag bytes of a row, ascending (the plain loop in
+// findZeroCrossings, branch-free): 64-byte masks, compressed 16 lanes at a time. xs needs
+// room for 16 entries past the count; fl is readable up to 64 bytes past the width.
+__attribute__((target("avx512f,avx512bw,popcnt"))) int listFlagsAvx512(const uint8_t* fl, int width,
+                                                                       int* xs) {
+  const __m512i lane = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  int n = 0;
+  for (int wx = 0; wx < width; wx += 64) {
+    const __m512i v = _mm512_loadu_si512(fl + wx);
+    uint64_t m = _mm512_test_epi8_mask(v, v);
+    if (width - wx < 64) m &= (1ull << (width - wx)) - 1;
+    for (int k = 0; k < 4; ++k) {
+      const __mmask16 mk = static_cast<__mmask16>(m >> (16 * k));
+      const __m512i idx = _mm512_add_epi32(lane, _mm512_set1_epi32(wx + 16 * k));
+      _mm512_storeu_si512(xs + n, _mm512_maskz_compress_epi32(mk, idx));
+      n += __builtin_popcount(mk);
+    }
+  }
+  return n;
+}
 #pragma GCC diagnostic pop
 #endif
 
@@ -491,7 +513,9 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   const int stride = static_cast<int>(dog_.step1());
   flag_stride_ = (width + 7) / 8 * 8;  // whole 8-byte words per row
   // Two rows of prefilter flags (borders stay 0).
-  if (flags_.size() != static_cast<size_t>(2 * flag_stride_)) flags_.assign(2 * flag_stride_, 0);
+  // (+64 bytes: vector reads past the row end.)
+  if (flags_.size() != static_cast<size_t>(2 * flag_stride_ + 64))
+    flags_.assign(2 * flag_stride_ + 64, 0);
   // Bit map rows: whole 64-bit words plus one (3-bit windows read two words).
   bit_words_ = (width + 63) / 64 + 1;
   const size_t bit_size = static_cast<size_t>(bit_words_) * height;
@@ -500,7 +524,7 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
   std::fill(point_bits_.begin(), point_bits_.end(), 0ull);
   std::fill(word_base_.begin(), word_base_.end(), 0);
   // Batch buffers: up to one row of pixels, padded to whole groups of 8.
-  const int cap = flag_stride_ + 16;
+  const int cap = flag_stride_ + 32;
   constexpr int kFields = 15;
   if (zc_buf_.size() < static_cast<size_t>(cap) * kFields) zc_buf_.resize(cap * kFields);
   if (zc_ok_.size() < static_cast<size_t>(cap / 8 + 1)) zc_ok_.resize(cap / 8 + 1);
@@ -552,7 +576,10 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
     int* out_sid = raw_sid_.data();
     // The flagged pixels' columns (all evaluated; the test rejects those below eval_n2).
     int n = 0;
-    for (int wx = 0; wx < width; wx += 64) {
+#ifdef TWV_EDGES_AVX2
+    if (use_avx512_) n = listFlagsAvx512(fl, width, xs);
+#endif
+    for (int wx = 0; wx < width && !use_avx512_; wx += 64) {
       // Flags are 0/1 bytes: one bit per pixel for the next 64 (the multiply gathers the
       // low bits of 8 bytes into the top byte), then a visit of the set bits only.
       uint64_t bits = 0;
