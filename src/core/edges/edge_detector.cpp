@@ -888,28 +888,27 @@ void EdgeDetector::buildChainsAndFilter(EdgeMap& out) {
     ch.num_points = count;
     ch.closed = closed;
     float len = 0.f;
+    // All points of the chain at once, written in place (default-initialised first, as a
+    // fresh EdgePoint).
+    out.points.resize(ch.first + count);
+    EdgePoint* dst = out.points.data() + ch.first;
     cur = start;
-    int prev_out = -1;
-    do {
+    for (int k = 0; k < count; ++k) {
       const Candidate& c = scan_[raw_sid_[cur]];
-      const int id = static_cast<int>(out.points.size());
-      new_id_[cur] = id;
-      EdgePoint p;
+      new_id_[cur] = ch.first + k;
+      EdgePoint& p = dst[k];
       p.pos_px = Eigen::Vector2f(c.x, c.y);
       p.pos_undist_px = p.pos_px;
       p.grad = Eigen::Vector2f(c.gx, c.gy);
       p.grad_norm = c.norm;
       p.dog = c.dog;
-      p.prev = prev_out;
+      p.prev = k > 0 ? ch.first + k - 1 : -1;
+      p.next = k + 1 < count ? ch.first + k + 1 : -1;
       p.chain = ch.id;
-      if (prev_out >= 0) {
-        out.points[prev_out].next = id;
-        len += (p.pos_px - out.points[prev_out].pos_px).norm();
-      }
-      out.points.push_back(p);
-      prev_out = id;
+      if (k > 0) len += (p.pos_px - dst[k - 1].pos_px).norm();
       cur = next_[cur];
-    } while (cur >= 0 && cur != start);
+    }
+    const int prev_out = ch.first + count - 1;
     if (closed && count > 1) {
       out.points[prev_out].next = ch.first;
       out.points[ch.first].prev = prev_out;
