@@ -487,7 +487,7 @@ __attribute__((target("avx512f,avx512bw,popcnt"))) int listFlagsAvx512(const uin
 // on the flagged pixels whose gradient reaches the weak-point level (or the histogram
 // floor on every kSubRows-th row, for the controller). Points above the threshold become
 // the strong points (raw ids in raster order, raw_sid_); accepted weak ones wait until linking
-// reaches them (pointAt). All accepted points, strong and weak, are listed in raster order in scan_
+// reaches them (rawId). All accepted points, strong and weak, are listed in raster order in scan_
 // ("scan ids") and marked in a bit map, one bit per pixel (point_bits_), with per-word prefix
 // counts (word_base_): the scan id of a pixel is a rank in the bit map, so the linker needs no
 // per-pixel index image (which would not stay in cache).
@@ -649,6 +649,7 @@ void EdgeDetector::findZeroCrossings(int width, int height) {
     }
   }
   raw_sid_.resize(nr);  // weak points are appended as linking reaches them
+  scan_count_ = ns;
   stats_.candidates = candidates;
   stats_.prefiltered = flagged;
   stats_.raw_points = nr;
@@ -663,20 +664,16 @@ inline int EdgeDetector::scanIdAt(int x, int y) const {
   return word_base_[w] + popcount64(word & ((1ull << b) - 1));
 }
 
-// Raw id of the point with scan id `sid`; a weak point becomes a raw point now.
+// Raw id of the point with scan id `sid`; a weak point becomes a raw point now (the
+// next raw id), without a branch: the per-raw-point arrays are presized by link().
 inline int EdgeDetector::rawId(int sid) {
   const int id = raw_of_scan_[sid];
-  return id >= 0 ? id : promoteWeak(sid);
-}
-
-int EdgeDetector::promoteWeak(int sid) {
-  const int id = static_cast<int>(raw_sid_.size());
-  raw_sid_.push_back(sid);
-  fwd_.push_back(-1);
-  bwd_.push_back(-1);
-  queued_.push_back(0);
-  raw_of_scan_[sid] = id;
-  return id;
+  const bool fresh = id < 0;
+  const int rid = fresh ? raw_n_ : id;
+  raw_sid_[raw_n_] = sid;  // claimed only if fresh
+  raw_of_scan_[sid] = rid;
+  raw_n_ += fresh;
+  return rid;
 }
 
 // Raw id of the point at a pixel (promoting a weak one), -1 if none.
@@ -731,17 +728,23 @@ void EdgeDetector::updateController() {
 // weaker parts without evaluating weak texture elsewhere).
 void EdgeDetector::link(int width) {
   const int n_strong = static_cast<int>(raw_sid_.size());
-  fwd_.assign(n_strong, -1);
-  bwd_.assign(n_strong, -1);
-  queued_.assign(n_strong, 1);
-  work_.clear();
-  for (int i = 0; i < n_strong; ++i) work_.push_back(i);
+  // Every accepted point may become a raw point: per-raw-point arrays sized for all.
+  const int cap = std::max(scan_count_, n_strong) + 1;
+  raw_sid_.resize(cap);
+  raw_n_ = n_strong;
+  fwd_.assign(cap, -1);
+  bwd_.assign(cap, -1);
+  queued_.assign(cap, 0);
+  std::fill(queued_.begin(), queued_.begin() + n_strong, 1);
+  if (work_.size() < static_cast<size_t>(cap)) work_.resize(cap);
+  for (int i = 0; i < n_strong; ++i) work_[i] = i;
+  int n_work = n_strong;
   const int height = raw_height_;
   const float cos_max = static_cast<float>(std::cos(params_.link_max_angle_deg * M_PI / 180.0));
   const int max_k = std::max(1, static_cast<int>(std::floor(params_.max_link_distance + 1e-6)));
   constexpr float kMaxPerp = 1.0f;  // px, distance of a link target from the tangent line
   const double inv_width = 1.0 / width;
-  for (size_t w = 0; w < work_.size(); ++w) {
+  for (int w = 0; w < n_work; ++w) {
     const int i = work_[w];
     const Candidate& p = scan_[raw_sid_[i]];
     const float nx = p.nx, ny = p.ny;
@@ -826,14 +829,16 @@ void EdgeDetector::link(int width) {
     }
     fwd_[i] = best_fi;
     bwd_[i] = best_bi;
-    for (int j : {best_fi, best_bi}) {
-      if (j >= 0 && !queued_[j]) {
-        queued_[j] = 1;
-        work_.push_back(j);
-      }
+    for (int j : {best_fi, best_bi}) {      // queue new link targets, without a branch
+      const int js = j >= 0 ? j : cap - 1;  // the spare last slot absorbs "none"
+      const bool add = j >= 0 && !queued_[js];
+      work_[n_work] = js;
+      n_work += add;
+      queued_[js] = queued_[js] | add;
     }
   }
-  const int n = static_cast<int>(raw_sid_.size());
+  raw_sid_.resize(raw_n_);
+  const int n = raw_n_;
   next_.assign(n, -1);
   prev_.assign(n, -1);
   // Mutual links first, then one-sided ones where both ends are still free, so that

@@ -125,7 +125,6 @@ class EdgeDetector {
   void updateController();
   int scanIdAt(int x, int y) const;
   int rawId(int sid);
-  int promoteWeak(int sid);
   int pointAt(int x, int y);
   void link(int width);
   void buildChainsAndFilter(EdgeMap& out);
@@ -151,6 +150,8 @@ class EdgeDetector {
   // points of the frame: only the first ones are valid).
   std::vector<Candidate> scan_;
   std::vector<int> raw_of_scan_;  // per scan id: raw id, -1 for a weak point not reached
+  int scan_count_ = 0;            // accepted points of the frame
+  int raw_n_ = 0;                 // raw ids used (while linking)
   // 1 bit per pixel, rows of bit_words_: accepted point (until the chains are built), then
   // kept point (for the wire label).
   std::vector<uint64_t> point_bits_;
