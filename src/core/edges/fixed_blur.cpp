@@ -136,6 +136,54 @@ TWV_MULTIVERSION bool verticalDispatch(const uint16_t* const* rows, int w, const
 }
 #undef TWV_RADIUS_CASES
 
+// Both kernels in one loop for the default radii (sigma 1.0 and 1.6): the input row is
+// read once, and the vertical pass writes g0 and the DoG together. Same arithmetic.
+constexpr int kDualR0 = 3, kDualR1 = 5;
+
+TWV_MULTIVERSION void horizontalDual(const uint16_t* __restrict c, int w, const uint16_t* taps0,
+                                     const uint16_t* taps1, uint16_t* __restrict out0,
+                                     uint16_t* __restrict out1) {
+  uint16_t t0[kDualR0 + 1], t1[kDualR1 + 1];
+  for (int k = 0; k <= kDualR0; ++k) t0[k] = taps0[k];
+  for (int k = 0; k <= kDualR1; ++k) t1[k] = taps1[k];
+  for (int x = 0; x < w; ++x) {
+    uint16_t pair[kDualR1 + 1];
+    pair[0] = c[x];
+    for (int k = 1; k <= kDualR1; ++k) pair[k] = static_cast<uint16_t>(c[x - k] + c[x + k]);
+    uint16_t s0 = static_cast<uint16_t>(t0[0] * pair[0]);
+    for (int k = 1; k <= kDualR0; ++k) s0 = static_cast<uint16_t>(s0 + t0[k] * pair[k]);
+    uint16_t s1 = static_cast<uint16_t>(t1[0] * pair[0]);
+    for (int k = 1; k <= kDualR1; ++k) s1 = static_cast<uint16_t>(s1 + t1[k] * pair[k]);
+    out0[x] = static_cast<uint16_t>(s0 >> 1);
+    out1[x] = static_cast<uint16_t>(s1 >> 1);
+  }
+}
+
+TWV_MULTIVERSION void verticalDual(const uint16_t* const* rows0, const uint16_t* const* rows1,
+                                   int w, const uint16_t* taps0, const uint16_t* taps1,
+                                   uint16_t* g0, uint16_t* dog) {
+  uint16_t t0[kDualR0 + 1], t1[kDualR1 + 1];
+  const uint16_t* a[2 * kDualR0 + 1];
+  const uint16_t* b[2 * kDualR1 + 1];
+  for (int k = 0; k <= kDualR0; ++k) t0[k] = taps0[k];
+  for (int k = 0; k <= kDualR1; ++k) t1[k] = taps1[k];
+  for (int k = 0; k <= 2 * kDualR0; ++k) a[k] = rows0[k];
+  for (int k = 0; k <= 2 * kDualR1; ++k) b[k] = rows1[k];
+  TWV_IVDEP
+  for (int x = 0; x < w; ++x) {
+    uint16_t s0 = mulhi(a[kDualR0][x], t0[0]);
+    for (int k = 1; k <= kDualR0; ++k)
+      s0 = static_cast<uint16_t>(
+          s0 + mulhi(static_cast<uint16_t>(a[kDualR0 - k][x] + a[kDualR0 + k][x]), t0[k]));
+    uint16_t s1 = mulhi(b[kDualR1][x], t1[0]);
+    for (int k = 1; k <= kDualR1; ++k)
+      s1 = static_cast<uint16_t>(
+          s1 + mulhi(static_cast<uint16_t>(b[kDualR1 - k][x] + b[kDualR1 + k][x]), t1[k]));
+    g0[x] = s0;
+    dog[x] = static_cast<uint16_t>(s0 - s1);
+  }
+}
+
 // Horizontal pass of one row: out = (sum_k taps[k] * (c[x-k] + c[x+k])) >> 1, i.e. the
 // 8-bit input (sum of taps = 256) at kBlurScale = 128 units. 16-bit modular arithmetic is
 // exact because the final sum is < 2^16. `tmp` is a row of scratch.
@@ -207,12 +255,18 @@ void DualBlur::run(const cv::Mat& gray, const FixedKernel& k0, const FixedKernel
   uint16_t* c = pad_.data() + r;
   uint16_t* tmp = acc_.data();  // scratch of the tap-by-tap fallback
   int computed = 0;             // horizontal rows done so far
+  const bool dual = k0.radius == kDualR0 && k1.radius == kDualR1;
   auto horizontal = [&](int row) {
     const uint8_t* in = gray.ptr<uint8_t>(row);
     widenRow(in, w, c);
     for (int x = 1; x <= r; ++x) {
       c[-x] = in[0];
       c[w - 1 + x] = in[w - 1];
+    }
+    if (dual) {
+      horizontalDual(c, w, k0.h.data(), k1.h.data(), h0_.ptr<uint16_t>(row % ring),
+                     h1_.ptr<uint16_t>(row % ring));
+      return;
     }
     horizontalRow(c, w, k0.h.data(), k0.radius, tmp, h0_.ptr<uint16_t>(row % ring));
     horizontalRow(c, w, k1.h.data(), k1.radius, tmp, h1_.ptr<uint16_t>(row % ring));
@@ -226,6 +280,14 @@ void DualBlur::run(const cv::Mat& gray, const FixedKernel& k0, const FixedKernel
       rows[k0.radius + k] = h0_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1) % ring);
     // g0 and dog are int16 images holding values < 2^15: stored through uint16 pointers.
     uint16_t* g0row = reinterpret_cast<uint16_t*>(g0.ptr<int16_t>(y));
+    if (dual) {
+      const uint16_t* rows1[2 * kDualR1 + 1];
+      for (int k = -k1.radius; k <= k1.radius; ++k)
+        rows1[k1.radius + k] = h1_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1) % ring);
+      verticalDual(rows, rows1, w, k0.v.data(), k1.v.data(), g0row,
+                   reinterpret_cast<uint16_t*>(dog.ptr<int16_t>(y)));
+      continue;
+    }
     verticalRow(rows, w, k0.v.data(), k0.radius, nullptr, g0row);
     for (int k = -k1.radius; k <= k1.radius; ++k)
       rows[k1.radius + k] = h1_.ptr<uint16_t>(std::min(std::max(y + k, 0), h - 1) % ring);
