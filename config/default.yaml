@@ -69,6 +69,7 @@ mapping:
   reg_max_angle_deg: 30  # deg, chain neighbours with larger gradient-direction difference are not averaged
   reg_gate_sigmas: 2  # chain neighbours whose inverse depths differ by more sigmas are not averaged
   ground_prior: true  # prior depth of a fresh map and of new points from the ground plane (camera height below, gravity or level camera), instead of one constant
+  ground_prior_sigma_rel: 0.5  # sigma of a fresh-map depth taken from the ground plane, relative to its inverse depth (points nearer than the ground are within it)
   ground_prior_max_depth_heights: 3  # fresh-map prior depth of points whose ray meets no ground nearer (walls, objects, rays above the horizon), in camera heights
 bootstrap:
   enable: true  # bundle-adjust the first frames of every fresh map (keyframe depths + poses)

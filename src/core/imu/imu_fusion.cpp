@@ -27,6 +27,7 @@ ImuFusion::ImuFusion(const ImuParams& imu, const GroundParams& ground, const Imu
       bias_(imu),
       scale_(imu),
       ground_(ground) {
+  st_.R_odom_vis = levelOdom();
   Eigen::Isometry3d T;
   std::string err;
   if (parsePose(ip_.T_cam_imu, &T, &err)) {
@@ -65,6 +66,12 @@ bool ImuFusion::rotationPrior(double t_prev, double t_cur, Eigen::Matrix3d* R_pr
   return true;
 }
 
+Eigen::Matrix3d ImuFusion::levelOdom() {
+  // Until gravity is known: the first camera assumed level (image up = -y_cam is up, x the
+  // optical axis), so that odom is z-up from the first frame in every mode.
+  return gravityAlignedRotation(Eigen::Vector3d(0, -1, 0));
+}
+
 bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
   const GravityInit& g = init_.result();
   const double t_imu = buf_.toImuTime(t_cam);
@@ -80,7 +87,13 @@ bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
     up_imu = d.dR * g.up_imu;
   }
   const Eigen::Vector3d up_vis = R_vis_cam * T_cam_imu_.linear() * up_imu;
-  st_.R_odom_vis = gravityAlignedRotation(up_vis);
+  // Smallest rotation that puts the measured "up" on odom z: odom was already z-up for a
+  // level first camera (levelOdom), so the alignment only corrects the tilt (the camera's
+  // pitch and roll) and odom stays continuous in heading (REP 105).
+  st_.R_odom_vis =
+      Eigen::Quaterniond::FromTwoVectors(st_.R_odom_vis * up_vis, Eigen::Vector3d::UnitZ())
+          .toRotationMatrix() *
+      st_.R_odom_vis;
   up_imu_ = up_imu.normalized();
   attitude_ok_ = true;
   have_c_ = false;
@@ -296,8 +309,7 @@ void ImuFusion::chooseScale() {
 }
 
 void ImuFusion::resetVisual() {
-  st_.gravity_known = false;
-  st_.R_odom_vis.setIdentity();
+  st_.gravity_known = false;  // R_odom_vis is kept: the VO frame continues (no jump)
   scale_.breakTrajectory();
   ground_.reset();
   have_prev_ = false;
@@ -328,6 +340,7 @@ void ImuFusion::reset() {
   scale_.reset();
   ground_.reset();
   st_ = ImuFusionState();
+  st_.R_odom_vis = levelOdom();
   have_prev_ = prev_ok_ = have_first_frame_ = false;
   last_still_update_imu_ = -1e300;
   t_last_imu_seen_cam_ = -1e300;

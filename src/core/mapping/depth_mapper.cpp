@@ -87,7 +87,9 @@ double DepthMapper::initializeGround(const CameraModel& cam, double median_inv_d
     if (p.filtered) continue;
     p.inv_depth = static_cast<float>(
         std::min(params_.max_inv_depth, std::max(params_.min_inv_depth, k * p.inv_depth)));
-    p.inv_depth_sigma = static_cast<float>(params_.init_sigma_rel * p.inv_depth);
+    const bool on_ground = p.inv_depth > 1.0001 * k * rho_far;
+    p.inv_depth_sigma = static_cast<float>(
+        (on_ground ? params_.ground_prior_sigma_rel : params_.init_sigma_rel) * p.inv_depth);
   }
   f->has_depth = true;
   ground_height_ /= k;  // rho x k = the same ground at height h / k

@@ -227,20 +227,23 @@ TEST(DepthMapper, GroundPriorOfAFreshMap) {
   const CameraModel cam = test::testCamera();
   MappingParams mp;
   DepthMapper mapper(mp);
-  // Level camera (down = +y) 1.5 units above the ground: a pixel 150 px below the centre
-  // sees the ground at z = 1.5 * fx / 150 = 4.5; 225 px below at 3. Rays at or above the
+  // Level camera (down = +y) 1.5 units above the ground: a pixel 180 px below the centre
+  // sees the ground at z = 1.5 * fx / 180 = 3.75; 225 px below at 3. Rays at or above the
   // horizon get the typical depth (3 heights = 4.5 units).
   VoFrame f = pointsAt(
-      {{376.f, 240.f + 150.f}, {376.f, 240.f + 225.f}, {376.f, 100.f}, {376.f, 240.f}}, cam);
+      {{376.f, 240.f + 180.f}, {376.f, 240.f + 225.f}, {376.f, 100.f}, {376.f, 240.f}}, cam);
   mapper.setGround(Eigen::Vector3d::UnitY(), 1.5);
   const double h = mapper.initializeGround(cam, 0.0, &f);
   EXPECT_DOUBLE_EQ(h, 1.5);
-  EXPECT_NEAR(f.edges.points[0].inv_depth, 150.0 / (450.0 * 1.5), 1e-5);
+  EXPECT_NEAR(f.edges.points[0].inv_depth, 180.0 / (450.0 * 1.5), 1e-5);
   EXPECT_NEAR(f.edges.points[1].inv_depth, 225.0 / (450.0 * 1.5), 1e-5);
   EXPECT_NEAR(f.edges.points[2].inv_depth, 1.0 / (mp.ground_prior_max_depth_heights * 1.5), 1e-5);
   EXPECT_NEAR(f.edges.points[3].inv_depth, 1.0 / (mp.ground_prior_max_depth_heights * 1.5), 1e-5);
-  for (const EdgePoint& p : f.edges.points) {
-    EXPECT_NEAR(p.inv_depth_sigma, mp.init_sigma_rel * p.inv_depth, 1e-6);
+  // Ground points get the ground-prior sigma, the others the wide fresh-map sigma.
+  for (int i = 0; i < 4; ++i) {
+    const EdgePoint& p = f.edges.points[i];
+    const double rel = i < 2 ? mp.ground_prior_sigma_rel : mp.init_sigma_rel;
+    EXPECT_NEAR(p.inv_depth_sigma, rel * p.inv_depth, 1e-6);
     EXPECT_EQ(p.matches, 0);
   }
   EXPECT_TRUE(f.has_depth);

@@ -58,14 +58,16 @@ struct Runner {
   }
 };
 
-// RMS position error after the best scale (both trajectories start at the origin with
-// the same orientation), relative to the path length.
+// RMS position error after the best scale, both trajectories expressed in their own first
+// pose (odom is z-up, the truth is the first camera frame), relative to the path length.
 double scaledErrorPercent(const std::vector<FrameResult>& r,
                           const std::vector<Eigen::Isometry3d>& t, size_t from = 0) {
   double num = 0, den = 0, len = 0;
   for (size_t i = from; i < r.size(); ++i) {
-    const Eigen::Vector3d pe = r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation();
-    const Eigen::Vector3d pt = t[i].translation() - t[from].translation();
+    const Eigen::Vector3d pe = r[from].T_odom_cam.linear().transpose() *
+                               (r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation());
+    const Eigen::Vector3d pt =
+        t[from].linear().transpose() * (t[i].translation() - t[from].translation());
     num += pt.dot(pe);
     den += pe.squaredNorm();
     if (i > from) len += (t[i].translation() - t[i - 1].translation()).norm();
@@ -73,18 +75,20 @@ double scaledErrorPercent(const std::vector<FrameResult>& r,
   const double s = den > 0 ? num / den : 0.0;
   double e2 = 0;
   for (size_t i = from; i < r.size(); ++i) {
-    const Eigen::Vector3d pe = r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation();
-    const Eigen::Vector3d pt = t[i].translation() - t[from].translation();
+    const Eigen::Vector3d pe = r[from].T_odom_cam.linear().transpose() *
+                               (r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation());
+    const Eigen::Vector3d pt =
+        t[from].linear().transpose() * (t[i].translation() - t[from].translation());
     e2 += (s * pe - pt).squaredNorm();
   }
   return 100.0 * std::sqrt(e2 / (r.size() - from)) / len;
 }
 
-// KNOWN FAILURE, disabled in CI: the issue-4 accuracy target is not met yet (measured
-// 6.5 % of path and 3.4 deg against < 2 % and < 0.5 deg; was 12.6 % / 9.7 deg before the
-// ground-plane depth prior: the initial structure is not forgotten, see
-// MappingOnRenderedWalk in mapping_render_test.cpp). Run with --gtest_also_run_disabled_tests to
-// see the current figures.
+// KNOWN FAILURE, disabled in CI: the issue-4 rotation target is not met yet (measured
+// 1.86 % of path, which meets < 2 %, but 1.0 deg max rotation error against < 0.5 deg; it
+// was 12.6 % / 9.7 deg with the constant depth prior: the initial structure is not
+// forgotten, see MappingOnRenderedWalk in mapping_render_test.cpp).
+// Run with --gtest_also_run_disabled_tests to see the current figures.
 TEST(Pipeline, DISABLED_TracksRenderedWalk) {
   Runner run;
   const int n = 75;
@@ -94,8 +98,10 @@ TEST(Pipeline, DISABLED_TracksRenderedWalk) {
   double max_rot_err_deg = 0;
   for (int k = 1; k < n; ++k) {
     tracked += run.results[k].state == TrackState::kTracking;
+    // Both relative to the first pose (odom is z-up, the truth is the first camera frame).
     const Eigen::Matrix3d dR =
-        run.results[k].T_odom_cam.linear() * run.truth[k].linear().transpose();
+        (run.results[0].T_odom_cam.linear().transpose() * run.results[k].T_odom_cam.linear()) *
+        (run.truth[0].linear().transpose() * run.truth[k].linear()).transpose();
     max_rot_err_deg = std::max(max_rot_err_deg, Eigen::AngleAxisd(dR).angle() * 180 / M_PI);
     if (getenv("TWV_DEBUG")) {
       const FrameResult& r = run.results[k];
@@ -146,7 +152,7 @@ TEST(Pipeline, DISABLED_TracksRenderedWalk) {
   EXPECT_GT(last.tracking_quality, 0.4);
   EXPECT_TRUE(last.T_odom_cam.matrix().allFinite());
   // Velocity along the walking direction (+z) is positive once tracking runs.
-  EXPECT_GT(last.v_odom_mps.z(), 0.0);
+  EXPECT_GT(last.v_odom_mps.x(), 0.0);  // odom x = the first camera's heading
   EXPECT_TRUE(last.pose_cov.allFinite());
   EXPECT_GT(last.pose_cov(2, 2), 0.0);
 }
@@ -200,13 +206,15 @@ TEST(Pipeline, FiveDroppedFramesStillTracking) {
     EXPECT_EQ(run.results[i].state, TrackState::kTracking) << i;
 }
 
-// KNOWN FAILURE, disabled in CI: accuracy across the gap (measured 7.7 % against < 3 %,
-// the same depth-initialisation error as DISABLED_TracksRenderedWalk).
-TEST(Pipeline, DISABLED_FiveDroppedFramesAccuracy) {
+// Accuracy across a gap of 5 dropped frames (it failed with the constant depth prior:
+// 13.8 % against < 3 %).
+TEST(Pipeline, FiveDroppedFramesAccuracy) {
   Runner run;
   for (int k = 0; k < 30; ++k) run.frame(k, k * kDt);
   for (int k = 36; k < 50; ++k) run.frame(k, k * kDt);  // frames 30..35 never arrive
-  EXPECT_LT(scaledErrorPercent(run.results, run.truth), 3.0);
+  const double err = scaledErrorPercent(run.results, run.truth);
+  printf("5 dropped frames: position error %.2f %% of path\n", err);
+  EXPECT_LT(err, 3.0);
 }
 
 TEST(Pipeline, BlackFramesThenTextureRecovers) {
@@ -230,7 +238,7 @@ TEST(Pipeline, BlackFramesThenTextureRecovers) {
   EXPECT_EQ(run.results.back().state, TrackState::kTracking);
 }
 
-// Rotation drift over 40 still frames (0.006 deg measured with the ground-plane prior;
+// Rotation drift over 40 still frames (0.013 deg measured with the ground-plane prior;
 // it was 0.056 deg with the constant prior).
 TEST(Pipeline, StaticCameraDoesNotDrift) {
   Runner run;
@@ -242,7 +250,10 @@ TEST(Pipeline, StaticCameraDoesNotDrift) {
   }
   const FrameResult& last = run.results.back();
   EXPECT_EQ(last.state, TrackState::kTracking);
-  const double rot_deg = Eigen::AngleAxisd(last.T_odom_cam.linear()).angle() * 180 / M_PI;
+  const double rot_deg = Eigen::AngleAxisd(run.results.front().T_odom_cam.linear().transpose() *
+                                           last.T_odom_cam.linear())
+                             .angle() *
+                         180 / M_PI;
   // Translation relative to the scene depth (the map's median inverse depth).
   const double trans_rel = last.T_odom_cam.translation().norm() * last.median_inv_depth;
   printf("static: rotation drift %.4f deg, translation drift %.5f x depth\n", rot_deg, trans_rel);

@@ -36,8 +36,10 @@ struct ImuFusionState {
   bool gravity_known = false;
   bool gravity_from_still = false;
   // Rotation from the VO frame (first camera frame) to the gravity-aligned odom (x forward =
-  // first camera heading, z up). Identity until gravity is known; afterwards its tilt follows
-  // the IMU's "up" every frame (the VO's rotation drifts), its yaw stays.
+  // first camera heading, z up). Until gravity is known the first camera is assumed level
+  // (ImuFusion::levelOdom); the gravity alignment then corrects only the tilt, and
+  // afterwards the tilt follows the IMU's "up" every frame (the VO's rotation drifts), its
+  // yaw stays.
   Eigen::Matrix3d R_odom_vis = Eigen::Matrix3d::Identity();
   Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();
   double gyro_bias_sigma_radps = 0.0;
@@ -110,6 +112,7 @@ class ImuFusion {
 
  private:
   bool alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam);
+  static Eigen::Matrix3d levelOdom();
   void trackUp(const ImuDelta& d);
   void chooseScale();
   Eigen::Vector3d gyroBias() const;

@@ -39,6 +39,7 @@ struct MappingParams {
   double reg_max_angle_deg = 30.0;     // deg, neighbours with more gradient-direction difference are not averaged
   double reg_gate_sigmas = 2.0;        // neighbours whose depths differ by more sigmas are not averaged
   bool ground_prior = true;            // fresh depths from the ground plane below the camera (see setGround)
+  double ground_prior_sigma_rel = 0.5;  // sigma of a ground-prior depth, relative to its inverse depth
   double ground_prior_max_depth_heights = 3.0;  // fresh-map depth of points not on a nearer ground, in camera heights
 
   template <class V>
@@ -63,6 +64,7 @@ struct MappingParams {
     v("reg_max_angle_deg", reg_max_angle_deg, "deg, chain neighbours with larger gradient-direction difference are not averaged");
     v("reg_gate_sigmas", reg_gate_sigmas, "chain neighbours whose inverse depths differ by more sigmas are not averaged");
     v("ground_prior", ground_prior, "prior depth of a fresh map and of new points from the ground plane (camera height below, gravity or level camera), instead of one constant");
+    v("ground_prior_sigma_rel", ground_prior_sigma_rel, "sigma of a fresh-map depth taken from the ground plane, relative to its inverse depth (points nearer than the ground are within it)");
     v("ground_prior_max_depth_heights", ground_prior_max_depth_heights, "fresh-map prior depth of points whose ray meets no ground nearer (walls, objects, rays above the horizon), in camera heights");
   }
 };
