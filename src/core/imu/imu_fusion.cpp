@@ -291,8 +291,10 @@ void ImuFusion::chooseScale() {
   // The accelerometer measures the scale of the VO's translation; the camera height measures
   // the scale of its depths near the feet, which a monocular VO gets wrong in its own way (new
   // near points start at the median depth and leave the view before converging). A valid IMU
-  // scale that disagrees with the height cue wins even at low confidence.
-  if (is.valid && (is.confidence >= 0.3 || !have_h || !st_.scales_consistent)) {
+  // scale wins at any confidence: on the synthetic suite the height cue was off by up to
+  // 2.6x (park, seed 1) while the IMU scale was within 20 %, and switching between the cues
+  // made the odom scale jump.
+  if (is.valid) {
     st_.scale_source = ScaleSource::kImu;
     st_.scale = is.scale;
     st_.scale_confidence = is.confidence;
