@@ -88,7 +88,7 @@ bootstrap:
   sweep_max_rel: 6  # the plane sweep covers inverse depth 0 .. this x the median
   min_inlier_fraction: 0.5  # 0..1, bundle rejected when fewer of its observations are inliers
 vo:
-  kf_max_translation_rel: 0.03  # a new keyframe is taken when the translation from the keyframe x median inverse depth exceeds this
+  kf_max_translation_rel: 0  # a new keyframe is taken when the translation from the keyframe x median inverse depth exceeds this
   kf_max_rotation_deg: 5  # deg, a new keyframe is taken when the rotation from the keyframe exceeds this
   kf_min_quality: 0.45  # 0..1, a new keyframe is taken when the tracking quality falls below this
   kf_max_age_s: 3  # s, a new keyframe is taken at least this often

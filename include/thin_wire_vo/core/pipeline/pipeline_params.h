@@ -36,13 +36,16 @@ struct GeneralParams {
 };
 
 // Visual-odometry policy of the pipeline: keyframes and what to do when tracking fails.
-// Each image is tracked against the current keyframe (not simply the previous image), so
-// that a slow or still camera does not accumulate frame-to-frame drift and depth is
-// triangulated over the longer keyframe baseline; every image still gets a full depth map
-// (propagated from the keyframe and updated with the keyframe -> image observation).
+// Each image is tracked against the current keyframe; every image gets a full depth map
+// (propagated from the keyframe and updated with the keyframe -> image observation), but
+// only a keyframe's map is carried on. kf_max_translation_rel = 0 makes every tracked image
+// the next keyframe (frame-to-frame, as REBVO): every observation then enters the depth
+// filter. Measured on the synthetic suite (seeds 1+2, monocular): mean Sim(3) ATE 3.6 %
+// at 0, 5.9 % at 0.003, 11.2 % at 0.01, 9.9 % at 0.03 (the small 320x240 corridor test of
+// pipeline_test prefers 0.03: 1.9 % against 6.0 %).
 struct VoParams {
   double kf_max_translation_rel =
-      0.03;  // new keyframe when |t| x median inverse depth exceeds this
+      0.0;  // new keyframe when |t| x median inverse depth exceeds this (0: every frame)
   double kf_max_rotation_deg =
       5.0;  // deg, new keyframe when the rotation from the keyframe exceeds this
   double kf_min_quality = 0.45;  // new keyframe when the tracking quality falls below this
