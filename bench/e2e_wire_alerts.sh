@@ -3,9 +3,8 @@
 # by the synth_walk binary), then runs test/ros/launch/wire_alerts.test on each: the `demo`
 # walk (a 4.6 mm head-level wire, contact at ~9.3 s) must give a head-level alert whose
 # distance decreases towards contact; 300 frames of `no_wires` must give no alert at all.
-# An acceptance check of issue 6, not in ctest: BOTH cases FAIL today (demo: no alert, the
-# wire's edge points get no depth and the monocular scale drifts; no_wires: a false torso
-# alert at ~9.5 s), see the issue-6 note. Exit status = number of failed cases.
+# In ctest as tool_test_wire_alerts_e2e (both cases pass since the ground-plane depth prior
+# and frame-to-frame keyframes; they failed before). Exit status = number of failed cases.
 # Usage: bench/e2e_wire_alerts.sh [BUILD_DIR (build)]
 set -eo pipefail
 BUILD=$(cd "${1:-$(dirname "$0")/../build}" && pwd)
