@@ -90,6 +90,8 @@ bootstrap:
 vo:
   kf_max_translation_rel: 0  # a new keyframe is taken when the translation from the keyframe x median inverse depth exceeds this
   kf_max_rotation_deg: 5  # deg, a new keyframe is taken when the rotation from the keyframe exceeds this
+  kf_still_translation_rel: 0  # the keyframe is kept while the translation from it x median inverse depth stays below this and the rotation below kf_still_rotation_deg (a still camera does not drift; 0 = off, e.g. 0.002 for long stationary use)
+  kf_still_rotation_deg: 0.2  # deg, rotation from the keyframe below which a still camera keeps it
   kf_min_quality: 0.45  # 0..1, a new keyframe is taken when the tracking quality falls below this
   kf_max_age_s: 3  # s, a new keyframe is taken at least this often
   min_init_points: 150  # edge points a frame needs to (re)initialise the depth map

@@ -266,10 +266,15 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
       const double rho_kf =
           m.carried_inv_depth > 0 ? m.carried_inv_depth : m.params.mapping.init_inv_depth;
       const VoParams& vp = m.params.vo;
-      const bool new_kf =
-          T_cur_kf.translation().norm() * rho_kf > vp.kf_max_translation_rel ||
-          rotationAngle(T_cur_kf.linear()) > vp.kf_max_rotation_deg * M_PI / 180.0 ||
-          tr.quality < vp.kf_min_quality || dt > vp.kf_max_age_s || bootstrapped;
+      const double t_rel = T_cur_kf.translation().norm() * rho_kf;
+      const double rot = rotationAngle(T_cur_kf.linear());
+      // A camera that has not moved since the keyframe keeps it (no frame-to-frame drift
+      // while standing), whatever kf_max_translation_rel says.
+      const bool still =
+          t_rel < vp.kf_still_translation_rel && rot < vp.kf_still_rotation_deg * M_PI / 180.0;
+      const bool new_kf = (!still && (t_rel > vp.kf_max_translation_rel ||
+                                      rot > vp.kf_max_rotation_deg * M_PI / 180.0)) ||
+                          tr.quality < vp.kf_min_quality || dt > vp.kf_max_age_s || bootstrapped;
       if (new_kf) {
         if (ms.median_inv_depth > 0) m.carried_inv_depth = ms.median_inv_depth;
         std::swap(m.ref, m.work);

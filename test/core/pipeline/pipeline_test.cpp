@@ -264,6 +264,28 @@ TEST(Pipeline, StaticCameraDoesNotDrift) {
   EXPECT_LT(trans_rel, 0.005);
 }
 
+// With vo/kf_still_translation_rel a still camera keeps its keyframe: less drift than
+// frame-to-frame.
+TEST(Pipeline, StillCameraKeepsItsKeyframe) {
+  PipelineParams p = voOnly();
+  p.vo.kf_still_translation_rel = 0.002;
+  Pipeline pipe(p);
+  const CameraModel cam = smallCamera();
+  ASSERT_TRUE(pipe.setCamera(cam, nullptr));
+  Corridor scene;
+  int keyframes = 0;
+  FrameResult r;
+  for (int k = 0; k < 40; ++k) {
+    cv::Mat img = render(scene, cam, Eigen::Isometry3d::Identity(), 500 + k);
+    ASSERT_EQ(pipe.processFrame(k * kDt, img, &r), FrameStatus::kProcessed);
+    keyframes += r.keyframe && k > 0;
+  }
+  printf("still camera with the keyframe hold: %d keyframes after the first in 39 frames\n",
+         keyframes);
+  EXPECT_EQ(r.state, TrackState::kTracking);
+  EXPECT_LE(keyframes, 3);
+}
+
 TEST(Pipeline, RescaleHookScalesTrajectoryAndDepth) {
   Runner run;
   for (int k = 0; k < 20; ++k) run.frame(k, k * kDt);

@@ -48,6 +48,11 @@ struct VoParams {
       0.0;  // new keyframe when |t| x median inverse depth exceeds this (0: every frame)
   double kf_max_rotation_deg =
       5.0;  // deg, new keyframe when the rotation from the keyframe exceeds this
+  // A still camera keeps its keyframe below this |t| x median inverse depth and rotation.
+  // Off by default: at 0.002 / 0.2 deg the static EuRoC drift halves (0.23 -> 0.12 deg and
+  // 9.6 -> 4.6 mm over 3.8 s) but the suite's monocular Sim(3) ATE rises 3.6 -> 4.6 %.
+  double kf_still_translation_rel = 0.0;
+  double kf_still_rotation_deg = 0.2;  // deg
   double kf_min_quality = 0.45;  // new keyframe when the tracking quality falls below this
   double kf_max_age_s = 3.0;     // s, new keyframe at least this often
   int min_init_points = 150;     // edge points a frame needs to (re)initialise the map
@@ -65,6 +70,12 @@ struct VoParams {
       "exceeds this");
     v("kf_max_rotation_deg", kf_max_rotation_deg,
       "deg, a new keyframe is taken when the rotation from the keyframe exceeds this");
+    v("kf_still_translation_rel", kf_still_translation_rel,
+      "the keyframe is kept while the translation from it x median inverse depth stays below "
+      "this and the rotation below kf_still_rotation_deg (a still camera does not drift; 0 = "
+      "off, e.g. 0.002 for long stationary use)");
+    v("kf_still_rotation_deg", kf_still_rotation_deg,
+      "deg, rotation from the keyframe below which a still camera keeps it");
     v("kf_min_quality", kf_min_quality,
       "0..1, a new keyframe is taken when the tracking quality falls below this");
     v("kf_max_age_s", kf_max_age_s, "s, a new keyframe is taken at least this often");
