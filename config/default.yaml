@@ -208,6 +208,7 @@ wires:
   max_alert_distance_m: 10  # m, corridor crossings farther ahead are not alerted
   min_crossing_angle_deg: 25  # deg, a wire closer than this to the walking direction runs along the path: it is a hazard at its near end only while that end is ahead, passed once the user is beside it
   passed_margin_m: 0.1  # m, a crossing this far behind the camera counts as passed
+  min_start_distance_m: 0.3  # m, a new alert does not start for a wire closer than this along the walking direction (a passed wire seen again overhead; a running alert continues to contact)
   alert_start_hits: 3  # hazardous observations in the last alert_window frames that start an alert
   alert_window: 5  # frames of the alert start window
   alert_hold_s: 0.4  # s, an alert outlives a loss of hazard geometry this long (no flicker)

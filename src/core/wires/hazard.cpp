@@ -156,7 +156,10 @@ bool AlertStateMachine::update(double stamp_s, bool confirmed, bool observed_haz
       active_ = false;
     }
   } else if (confirmed && geo.hazard && confidence >= p.min_alert_confidence &&
-             recentHits(p.alert_window) >= p.alert_start_hits) {
+             recentHits(p.alert_window) >= p.alert_start_hits &&
+             geo.distance_m >= p.min_start_distance_m) {
+    // (A wire already at the body does not start an alert: that is a passed wire seen again
+    // overhead, or too late to be of use; a running alert continues to contact.)
     active_ = true;
     last_hazard_stamp_ = stamp_s;
     reported_ = geo;

@@ -289,6 +289,14 @@ TEST(AlertStateMachine, PersistenceHoldAndPassing) {
   EXPECT_TRUE(d.active());
   EXPECT_TRUE(d.update(t += dt, true, true, haz, 0.8 * p.min_alert_confidence, p));
   EXPECT_FALSE(d.update(t += dt, true, true, haz, 0.4 * p.min_alert_confidence, p));
+  // A wire already at the body does not start an alert; a running one continues to contact.
+  HazardGeometry at_body = haz;
+  at_body.distance_m = 0.5 * p.min_start_distance_m;
+  AlertStateMachine e;
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE(e.update(t += dt, true, true, at_body, 0.9, p));
+  AlertStateMachine f;
+  for (int i = 0; i < 3; ++i) f.update(t += dt, true, true, haz, 0.9, p);
+  EXPECT_TRUE(f.update(t += dt, true, true, at_body, 0.9, p));
 }
 
 }  // namespace

@@ -82,6 +82,7 @@ struct WireParams {
   double min_crossing_angle_deg =
       25.0;  // deg, wire vs walking direction; below: a line along the path, passed once beside it
   double passed_margin_m = 0.1;       // m, a crossing this far behind the camera is passed
+  double min_start_distance_m = 0.3;  // m, no new alert for a wire closer than this (passed wires)
   int alert_start_hits = 3;           // hazardous observations in the last alert_window frames
   int alert_window = 5;               // frames
   double alert_hold_s = 0.4;          // s, an alert outlives a loss of hazard geometry this long
@@ -189,6 +190,9 @@ struct WireParams {
       "hazard at its near end only while that end is ahead, passed once the user is beside it");
     v("passed_margin_m", passed_margin_m,
       "m, a crossing this far behind the camera counts as passed");
+    v("min_start_distance_m", min_start_distance_m,
+      "m, a new alert does not start for a wire closer than this along the walking direction "
+      "(a passed wire seen again overhead; a running alert continues to contact)");
     v("alert_start_hits", alert_start_hits,
       "hazardous observations in the last alert_window frames that start an alert");
     v("alert_window", alert_window, "frames of the alert start window");
