@@ -72,6 +72,14 @@ Eigen::Matrix3d ImuFusion::levelOdom() {
   return gravityAlignedRotation(Eigen::Vector3d(0, -1, 0));
 }
 
+void ImuFusion::tiltOdomToUp(const Eigen::Vector3d& up_vis) {
+  // Smallest rotation of odom that puts "up" (in the VO frame) on odom z: yaw untouched.
+  st_.R_odom_vis =
+      Eigen::Quaterniond::FromTwoVectors(st_.R_odom_vis * up_vis, Eigen::Vector3d::UnitZ())
+          .toRotationMatrix() *
+      st_.R_odom_vis;
+}
+
 bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
   const GravityInit& g = init_.result();
   const double t_imu = buf_.toImuTime(t_cam);
@@ -90,10 +98,7 @@ bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
   // Smallest rotation that puts the measured "up" on odom z: odom was already z-up for a
   // level first camera (levelOdom), so the alignment only corrects the tilt (the camera's
   // pitch and roll) and odom stays continuous in heading (REP 105).
-  st_.R_odom_vis =
-      Eigen::Quaterniond::FromTwoVectors(st_.R_odom_vis * up_vis, Eigen::Vector3d::UnitZ())
-          .toRotationMatrix() *
-      st_.R_odom_vis;
+  tiltOdomToUp(up_vis);
   up_imu_ = up_imu.normalized();
   attitude_ok_ = true;
   have_c_ = false;
@@ -201,11 +206,7 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     }
   }
   if (st_.gravity_known && attitude_ok_ && ok && ip_.gravity_track_s > 0.0) {
-    // Smallest rotation of odom that puts the IMU's "up" on odom z (yaw untouched).
-    const Eigen::Vector3d u = st_.R_odom_vis * T_vis_cam.linear() * R_ci * up_imu_;
-    st_.R_odom_vis =
-        Eigen::Quaterniond::FromTwoVectors(u, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-        st_.R_odom_vis;
+    tiltOdomToUp(T_vis_cam.linear() * R_ci * up_imu_);
   }
   // Camera position in odom (visual units) integrated from the VO increments, so that a tilt
   // correction of R_odom_vis does not move the past (the pipeline integrates odom the same way).

@@ -8,6 +8,16 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// A fresh state for point p of a new map: no match yet; filtered points get no depth.
+// Returns whether p is kept (to be given a depth).
+inline bool resetPoint(EdgePoint& p) {
+  p.matches = 0;
+  p.match_id = -1;
+  if (!p.filtered) return true;
+  p.inv_depth = p.inv_depth_sigma = std::numeric_limits<float>::quiet_NaN();
+  return false;
+}
+
 inline bool validDepth(const EdgePoint& p) {
   return !p.filtered && std::isfinite(p.inv_depth) && std::isfinite(p.inv_depth_sigma) &&
          p.inv_depth_sigma > 0.f;
@@ -24,12 +34,7 @@ void DepthMapper::initialize(double inv_depth, VoFrame* f) const {
   const float rho = static_cast<float>(inv_depth);
   const float sigma = static_cast<float>(params_.init_sigma_rel * inv_depth);
   for (EdgePoint& p : f->edges.points) {
-    p.matches = 0;
-    p.match_id = -1;
-    if (p.filtered) {
-      p.inv_depth = p.inv_depth_sigma = std::numeric_limits<float>::quiet_NaN();
-      continue;
-    }
+    if (!resetPoint(p)) continue;
     p.inv_depth = rho;
     p.inv_depth_sigma = sigma;
   }
@@ -60,28 +65,19 @@ double DepthMapper::initializeGround(const CameraModel& cam, double median_inv_d
     return 0.0;
   }
   // Points that do not meet the ground nearer (walls, objects, the sky) get a typical
-  // depth of a few camera heights, with the same relative sigma.
+  // depth of a few camera heights.
   const double rho_far = 1.0 / (params_.ground_prior_max_depth_heights * ground_height_);
-  std::vector<float> v;
-  v.reserve(f->edges.points.size());
   for (EdgePoint& p : f->edges.points) {
-    p.matches = 0;
-    p.match_id = -1;
-    if (p.filtered) {
-      p.inv_depth = p.inv_depth_sigma = std::numeric_limits<float>::quiet_NaN();
-      continue;
-    }
-    const Eigen::Vector3d ray((p.pos_undist_px.x() - cam.cx) / cam.fx,
-                              (p.pos_undist_px.y() - cam.cy) / cam.fy, 1.0);
+    if (!resetPoint(p)) continue;
+    const Eigen::Vector2d xn = cam.pixelToNormalized(p.pos_undist_px.cast<double>());
     p.inv_depth =
-        static_cast<float>(std::max(rho_far, groundInvDepth(ray, ground_down_, ground_height_)));
-    v.push_back(p.inv_depth);
+        static_cast<float>(std::max(rho_far, groundInvDepth(Eigen::Vector3d(xn.x(), xn.y(), 1.0),
+                                                            ground_down_, ground_height_)));
+    p.inv_depth_sigma = p.inv_depth;  // valid for the median below; set after scaling
   }
-  double med = 0.0;
-  if (!v.empty()) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    med = v[v.size() / 2];
-  }
+  // Scaled to the requested median (scale kept); sigma relative to the inverse depth,
+  // tighter on the ground.
+  const double med = medianInvDepth(*f, 0);
   const double k = median_inv_depth > 0 && med > 0 ? median_inv_depth / med : 1.0;
   for (EdgePoint& p : f->edges.points) {
     if (p.filtered) continue;
@@ -193,12 +189,7 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
 
   for (size_t i = 0; i < pts.size(); ++i) {
     EdgePoint& p = pts[i];
-    p.matches = 0;
-    p.match_id = -1;
-    if (p.filtered) {
-      p.inv_depth = p.inv_depth_sigma = std::numeric_limits<float>::quiet_NaN();
-      continue;
-    }
+    if (!resetPoint(p)) continue;
     ++st.points;
     const Eigen::Vector2f& n = cur->normal[i];
     const float gn = p.grad_norm;

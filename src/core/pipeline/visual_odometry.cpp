@@ -18,6 +18,8 @@ struct VisualOdometry::Impl {
         mapper(params.mapping),
         boot(params.bootstrap) {
     carried_inv_depth = params.mapping.init_inv_depth;
+    // The first map's units are chosen: general/camera_height_m, so that they start as metres.
+    height_units = params.general.camera_height_m;
   }
   PipelineParams params;
   CameraModel cam;
@@ -49,10 +51,9 @@ struct VisualOdometry::Impl {
   double carried_inv_depth;                  // median inverse depth carried across re-inits
   RotationPrior prior;
   bool have_prior = false;
-  // Ground prior: down in the VO frame, camera height in visual units (0 = unknown).
+  // Ground prior: down in the VO frame, camera height in visual units (<= 0 = unknown).
   Eigen::Vector3d down_vis = Eigen::Vector3d::UnitY();
-  double height_units = 0.0;
-  bool first_map = true;  // no map since construction: the units may be chosen (metres)
+  double height_units;
 
   void forgetVo() {
     have_ref = false;
@@ -90,7 +91,6 @@ struct VisualOdometry::Impl {
       // prior carries the scale itself (the first map: general/camera_height_m, so visual
       // units start as metres); otherwise only its shape is used and the median inverse
       // depth of the last map is kept (no scale jump).
-      if (first_map && !(height_units > 0)) height_units = params.general.camera_height_m;
       const Eigen::Vector3d down_cam = T_odom_last.linear().transpose() * down_vis;
       mapper.setGround(down_cam, height_units > 0 ? height_units : 1.0);
       height_units =
@@ -99,7 +99,6 @@ struct VisualOdometry::Impl {
     } else {
       mapper.initialize(carried_inv_depth, &work);
     }
-    first_map = false;
     std::swap(ref, work);
     last = &ref;
     have_ref = true;

@@ -40,9 +40,8 @@ DepthStats depthStats(const VoFrame& f, const Corridor& sc, const CameraModel& c
   std::vector<double> ratio, z;
   for (const EdgePoint& p : f.edges.points) {
     if (p.filtered || !std::isfinite(p.inv_depth) || p.matches < min_matches) continue;
-    const Eigen::Vector3d d =
-        T_world_cam.linear() * Eigen::Vector3d((p.pos_undist_px.x() - cam.cx) / cam.fx,
-                                               (p.pos_undist_px.y() - cam.cy) / cam.fy, 1.0);
+    const Eigen::Vector2d xn = cam.pixelToNormalized(p.pos_undist_px.cast<double>());
+    const Eigen::Vector3d d = T_world_cam.linear() * Eigen::Vector3d(xn.x(), xn.y(), 1.0);
     const double depth = sc.hit(T_world_cam.translation(), d);
     if (!(depth < 1e3)) continue;
     ratio.push_back(p.inv_depth * depth);
@@ -57,14 +56,10 @@ DepthStats depthStats(const VoFrame& f, const Corridor& sc, const CameraModel& c
   return s;
 }
 
+// No distortion: the ideal image is the image.
 void prepare(VoFrame* f) {
-  f->normal.resize(f->edges.points.size());
-  for (size_t i = 0; i < f->edges.points.size(); ++i) {
-    EdgePoint& p = f->edges.points[i];
-    p.pos_undist_px = p.pos_px;
-    const float g = p.grad.norm();
-    f->normal[i] = g > 0 ? Eigen::Vector2f(p.grad / g) : Eigen::Vector2f(1.f, 0.f);
-  }
+  for (EdgePoint& p : f->edges.points) p.pos_undist_px = p.pos_px;
+  f->normalsFromGradient();
   f->buildIndex(4);
 }
 
@@ -104,12 +99,11 @@ DepthStats runTrueMotion(int n, int keyframe_every, bool print) {
   return st;
 }
 
-TEST(MappingOnRenderedWalk, TrueMotionFrameToFrameBecomesMetric) {
-  const DepthStats s = runTrueMotion(45, 1, getenv("TWV_DEBUG") != nullptr);
+// The true-motion depths must be metric and their errors within their sigmas.
+void expectMetric(const DepthStats& s, const char* what) {
   printf(
-      "frame-to-frame: %d points matched >= 3 times, rho*z p10 %.3f p50 %.3f p90 %.3f, "
-      "|err|/sigma p50 %.2f\n",
-      s.n, s.ratio_p10, s.ratio_p50, s.ratio_p90, s.z_p50);
+      "%s: %d points matched >= 3 times, rho*z p10 %.3f p50 %.3f p90 %.3f, |err|/sigma p50 %.2f\n",
+      what, s.n, s.ratio_p10, s.ratio_p50, s.ratio_p90, s.z_p50);
   EXPECT_GT(s.n, 300);
   EXPECT_NEAR(s.ratio_p50, 1.0, 0.05);
   EXPECT_GT(s.ratio_p10, 0.8);
@@ -117,17 +111,12 @@ TEST(MappingOnRenderedWalk, TrueMotionFrameToFrameBecomesMetric) {
   EXPECT_LT(s.z_p50, 1.5);
 }
 
+TEST(MappingOnRenderedWalk, TrueMotionFrameToFrameBecomesMetric) {
+  expectMetric(runTrueMotion(45, 1, getenv("TWV_DEBUG") != nullptr), "frame-to-frame");
+}
+
 TEST(MappingOnRenderedWalk, TrueMotionKeyframesBecomesMetric) {
-  const DepthStats s = runTrueMotion(45, 4, getenv("TWV_DEBUG") != nullptr);
-  printf(
-      "keyframe every 4: %d points matched >= 3 times, rho*z p10 %.3f p50 %.3f p90 %.3f, "
-      "|err|/sigma p50 %.2f\n",
-      s.n, s.ratio_p10, s.ratio_p50, s.ratio_p90, s.z_p50);
-  EXPECT_GT(s.n, 300);
-  EXPECT_NEAR(s.ratio_p50, 1.0, 0.05);
-  EXPECT_GT(s.ratio_p10, 0.8);
-  EXPECT_LT(s.ratio_p90, 1.25);
-  EXPECT_LT(s.z_p50, 1.5);
+  expectMetric(runTrueMotion(45, 4, getenv("TWV_DEBUG") != nullptr), "keyframe every 4");
 }
 
 // Tracking + mapping loop (as the VO, frame-to-frame or with keyframes; no failure
@@ -158,16 +147,18 @@ LoopResult runLoop(int n, int keyframe_every, int init_mode, double prior_weight
     det.detect(render(sc, cam, T, 100 + k), cur.edges);
     prepare(&cur);
     if (k == 0) {
-      for (EdgePoint& p : cur.edges.points) {
-        const Eigen::Vector3d d((p.pos_undist_px.x() - cam.cx) / cam.fx,
-                                (p.pos_undist_px.y() - cam.cy) / cam.fy, 1.0);
-        p.inv_depth = static_cast<float>(1.0 / sc.hit(T.translation(), T.linear() * d));
-        p.inv_depth_sigma = 0.05f * p.inv_depth;
-        p.matches = 3;
-      }
-      cur.has_depth = true;
-      if (init_mode == 1) mapper.initialize(0.25, &cur);
-      if (init_mode == 2) {
+      if (init_mode == 0) {
+        for (EdgePoint& p : cur.edges.points) {
+          const Eigen::Vector2d xn = cam.pixelToNormalized(p.pos_undist_px.cast<double>());
+          const Eigen::Vector3d d(xn.x(), xn.y(), 1.0);
+          p.inv_depth = static_cast<float>(1.0 / sc.hit(T.translation(), T.linear() * d));
+          p.inv_depth_sigma = 0.05f * p.inv_depth;
+          p.matches = 3;
+        }
+        cur.has_depth = true;
+      } else if (init_mode == 1) {
+        mapper.initialize(0.25, &cur);
+      } else {
         mapper.setGround(Eigen::Vector3d::UnitY(), 1.3);
         mapper.initializeGround(cam, 0.0, &cur);
       }
@@ -198,13 +189,14 @@ LoopResult runLoop(int n, int keyframe_every, int init_mode, double prior_weight
     max_pos = std::max(max_pos, pos);
     pe.push_back(T_w_cur.translation() - walkPose(0).translation());
     pt.push_back(T.translation() - walkPose(0).translation());
-    const DepthStats st = depthStats(cur, sc, cam, T, 3);
-    if (print)
+    if (print) {
+      const DepthStats st = depthStats(cur, sc, cam, T, 3);
       printf(
           "k=%2d ok %d inl %4d rms %.2f rot_err %.3f pos_err %.4f | map %4d upd %4d m>=3 %4d "
           "rho*z p10 %.3f p50 %.3f p90 %.3f\n",
           k, ok, tr.inliers, tr.rms_px, rot, pos, ms.matched, ms.updated, st.n, st.ratio_p10,
           st.ratio_p50, st.ratio_p90);
+    }
     if (++kf_age >= keyframe_every) {
       std::swap(kf, cur);
       T_w_kf = T_w_cur;
@@ -217,25 +209,16 @@ LoopResult runLoop(int n, int keyframe_every, int init_mode, double prior_weight
   LoopResult res;
   res.max_rot_err_deg = max_rot;
   res.max_pos_err_m = max_pos;
-  {
-    double num = 0, den = 0, len = 0, e2 = 0;
-    for (size_t i = 0; i < pe.size(); ++i) {
-      num += pt[i].dot(pe[i]);
-      den += pe[i].squaredNorm();
-      if (i) len += (pt[i] - pt[i - 1]).norm();
-    }
-    const double sc = den > 0 ? num / den : 0;
-    for (size_t i = 0; i < pe.size(); ++i) e2 += (sc * pe[i] - pt[i]).squaredNorm();
-    res.scaled_err_percent = 100 * std::sqrt(e2 / pe.size()) / len;
-  }
+  res.scaled_err_percent = test::scaledPositionErrorPercent(pe, pt);
   return res;
 }
 
 // Diagnostic (not a target): the same loop from a constant or a ground-plane depth prior,
-// with and without a gyro-like rotation prior. Measured (75 frames, 2.5 m): constant prior
-// 15.5 deg / 21.7 % scaled position error frame-to-frame, ground prior 5.4 deg / 12.1 %;
-// with the true rotation at 1e6/rad^2 both ~1.2-1.6 deg / 2.9-4.5 %, at 1e8 ~0.03 deg /
-// 1.5-1.9 %: a wrong initial structure is not forgotten, the rotation prior helps most.
+// with and without a gyro-like rotation prior. Measured (75 frames, 2.5 m), frame-to-frame:
+// constant prior 15.5 deg / 21.7 % scaled position error, ground prior (sigma 0.5) 13.0 deg /
+// 19.5 % (keyframes every 4 without a prior diverge: this loop has no failure handling);
+// with the true rotation at 1e6/rad^2 all 1.1-1.6 deg / 2.8-4.5 %, at 1e8 0.02-0.04 deg /
+// 1.5-2.1 %: a wrong initial structure is not forgotten, the rotation prior helps most.
 TEST(MappingOnRenderedWalk, DISABLED_TrackedFromPriorDepth) {
   const bool print = getenv("TWV_DEBUG") != nullptr;
   for (double w : {0.0, 1e6, 1e8})

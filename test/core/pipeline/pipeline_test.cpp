@@ -62,26 +62,13 @@ struct Runner {
 // pose (odom is z-up, the truth is the first camera frame), relative to the path length.
 double scaledErrorPercent(const std::vector<FrameResult>& r,
                           const std::vector<Eigen::Isometry3d>& t, size_t from = 0) {
-  double num = 0, den = 0, len = 0;
+  std::vector<Eigen::Vector3d> pe, pt;
   for (size_t i = from; i < r.size(); ++i) {
-    const Eigen::Vector3d pe = r[from].T_odom_cam.linear().transpose() *
-                               (r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation());
-    const Eigen::Vector3d pt =
-        t[from].linear().transpose() * (t[i].translation() - t[from].translation());
-    num += pt.dot(pe);
-    den += pe.squaredNorm();
-    if (i > from) len += (t[i].translation() - t[i - 1].translation()).norm();
+    pe.push_back(r[from].T_odom_cam.linear().transpose() *
+                 (r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation()));
+    pt.push_back(t[from].linear().transpose() * (t[i].translation() - t[from].translation()));
   }
-  const double s = den > 0 ? num / den : 0.0;
-  double e2 = 0;
-  for (size_t i = from; i < r.size(); ++i) {
-    const Eigen::Vector3d pe = r[from].T_odom_cam.linear().transpose() *
-                               (r[i].T_odom_cam.translation() - r[from].T_odom_cam.translation());
-    const Eigen::Vector3d pt =
-        t[from].linear().transpose() * (t[i].translation() - t[from].translation());
-    e2 += (s * pe - pt).squaredNorm();
-  }
-  return 100.0 * std::sqrt(e2 / (r.size() - from)) / len;
+  return test::scaledPositionErrorPercent(pe, pt);
 }
 
 // KNOWN FAILURE, disabled in CI: the issue-4 targets are not met on this small corridor

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <random>
+#include <vector>
 
 #include "thin_wire_vo/core/common/camera.h"
 
@@ -133,6 +134,22 @@ inline cv::Mat render(const Corridor& sc, const CameraModel& cam,
     }
   }
   return img;
+}
+
+// RMS position error after the best scale, relative to the path length (%): est[i] and
+// truth[i] are positions in frames of the same origin and orientation.
+inline double scaledPositionErrorPercent(const std::vector<Eigen::Vector3d>& est,
+                                         const std::vector<Eigen::Vector3d>& truth) {
+  double num = 0, den = 0, len = 0;
+  for (size_t i = 0; i < est.size(); ++i) {
+    num += truth[i].dot(est[i]);
+    den += est[i].squaredNorm();
+    if (i > 0) len += (truth[i] - truth[i - 1]).norm();
+  }
+  const double s = den > 0 ? num / den : 0.0;
+  double e2 = 0;
+  for (size_t i = 0; i < est.size(); ++i) e2 += (s * est[i] - truth[i]).squaredNorm();
+  return 100.0 * std::sqrt(e2 / est.size()) / len;
 }
 
 }  // namespace test

@@ -113,6 +113,7 @@ class ImuFusion {
  private:
   bool alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam);
   static Eigen::Matrix3d levelOdom();
+  void tiltOdomToUp(const Eigen::Vector3d& up_vis);
   void trackUp(const ImuDelta& d);
   void chooseScale();
   Eigen::Vector3d gyroBias() const;
