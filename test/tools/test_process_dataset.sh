@@ -109,6 +109,21 @@ MICRO="${TWV_SHARED_DATA:-$SRC/../shared/data}/euroc_micro"
 if [ -d "$MICRO" ]; then
   if "$PD" --input "$MICRO" --out "$TMP/o5" --quiet 2> "$TMP/e5"; then
     check_outputs "$TMP/o5" 95 0 95 "euroc_micro"
+    # The camera stands still: the published position stays within 5 cm of the first one,
+    # also before the gyro bias is known (an overconfident biased gyro prior made it drift
+    # 0.15 m in the first 0.85 s).
+    if drift=$(/usr/bin/python3 - "$TMP/o5/trajectory.tum" <<'EOF2'
+import sys, math
+p = [list(map(float, l.split()[1:4])) for l in open(sys.argv[1]) if l.strip() and not l.startswith('#')]
+d = max(math.dist(q, p[0]) for q in p)
+print(f"{d:.4f}")
+sys.exit(0 if d <= 0.05 else 1)
+EOF2
+); then
+      ok "euroc_micro: static camera, max displacement $drift m"
+    else
+      bad "euroc_micro: static camera drifted $drift m (> 0.05)"
+    fi
   else
     bad "euroc_micro: $(tail -1 "$TMP/e5")"
   fi

@@ -150,11 +150,19 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
       // gyro_prior_gain corrects the edges' overcounted (correlated) information: measured
       // on the synthetic suite (seed 1), gains 30-1000 cut the mean Sim(3) ATE from 5.3 %
       // to ~2-4 %; a weak prior lets depth errors bend the rotation (bas-relief drift).
+      // Until the bias is initialised (still period or visual rotations) it is unknown
+      // within its prior sigma, the same error in every frame: the prior then gets that
+      // sigma and no gain (an overconfident biased gyro bends the pose: a still EuRoC
+      // camera drifted 0.15 m in its first 0.85 s, rotation traded for translation).
+      const bool bias_known = m.fusion.state().gyro_bias_sigma_radps > 0.0;
       const double dt = std::abs(stamp_s - t_ref);
-      const double b = m.fusion.state().gyro_bias_sigma_radps * dt;
+      const double b = (bias_known ? m.fusion.state().gyro_bias_sigma_radps
+                                   : m.params.imu.gyro_bias_sigma_radps) *
+                       dt;
       const double n = m.params.imu.gyro_noise_radps;
       const double var = b * b + n * n * dt * 0.005 + 3e-4 * 3e-4;
-      m.vo.setRotationPrior(R_ref_cur, std::max(0.0, m.params.imu.gyro_prior_gain) / var);
+      const double gain = bias_known ? std::max(0.0, m.params.imu.gyro_prior_gain) : 1.0;
+      m.vo.setRotationPrior(R_ref_cur, gain / var);
       out->rotation_prior = true;
     }
   }

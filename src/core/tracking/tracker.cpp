@@ -14,6 +14,16 @@ inline double huberCost(double r, double k) {
   return a <= k ? 0.5 * r * r : k * (a - 0.5 * k);
 }
 
+// h += w j j^T on the upper triangle only (21 entries, row-major), half the work of a full
+// 6x6 rank-one update; mirrored into a full matrix once per evaluation.
+inline void addOuterUpper(double w, const double* j, double* h) {
+  int k = 0;
+  for (int r = 0; r < 6; ++r) {
+    const double wr = w * j[r];
+    for (int c = r; c < 6; ++c) h[k++] += wr * j[c];
+  }
+}
+
 }  // namespace
 
 Tracker::Tracker(const TrackingParams& params) : params_(params) {
@@ -132,6 +142,7 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count
   const double ke = huber_px / sl;  // Huber threshold on the normalised residual
   const bool marginal = params_.marginal_depth_likelihood;
   Eigen::Matrix<double, 1, 6> J;
+  double h[21] = {0.0};
   for (int i = 0; i < count; ++i) {
     const int id = match_[i];
     if (id == -2) continue;  // not warped into the image at matching time
@@ -174,7 +185,7 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count
     // J = n^T du/dq dq/dxi, dq/dxi = [rho I, -[q]x] for a left perturbation [v, w].
     J.head<3>() = s.rho * gq.transpose();
     J.tail<3>() = q.cross(gq).transpose();  // gq^T (-[q]x) = (q x gq)^T
-    e->H.noalias() += (wh / s2) * J.transpose() * J;
+    addOuterUpper(wh / s2, J.data(), h);
     e->g.noalias() += (psi / sd) * J.transpose();
     if (marginal && sig2 > 0.0) {
       // d s2 / d xi = 2 sigma^2 d (d d / d xi), d d / d xi = [gq, t x gq] (gq held fixed).
@@ -183,9 +194,11 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count
       Js.tail<3>() = t.cross(gq).transpose();
       Js *= 2.0 * sig2 * d;
       e->g.noalias() += (0.5 * (1.0 - psi * en) / s2) * Js.transpose();
-      e->H.noalias() += (0.5 / (s2 * s2)) * Js.transpose() * Js;
+      addOuterUpper(0.5 / (s2 * s2), Js.data(), h);
     }
   }
+  for (int r = 0, k = 0; r < 6; ++r)
+    for (int c = r; c < 6; ++c, ++k) e->H(r, c) = e->H(c, r) = h[k];
 }
 
 bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& cam,

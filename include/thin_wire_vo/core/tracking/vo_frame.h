@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "thin_wire_vo/core/common/edge_map.h"
@@ -34,7 +35,10 @@ class EdgeIndex {
     if (width != width_ || height != height_ || levels != levels_) allocate(width, height, levels);
     for (int l = 0; l < levels_; ++l) {
       std::vector<int>& g = grid_[l];
-      for (int c : touched_[l]) g[c] = -1;
+      for (int c : touched_[l]) {
+        g[c] = -1;
+        bits_[l][c >> 6] = 0;  // a whole word: every cell in it was cleared or empty
+      }
       touched_[l].clear();
     }
     for (int i = 0; i < static_cast<int>(points.size()); ++i) {
@@ -52,6 +56,7 @@ class EdgeIndex {
         int& slot = grid_[l][c];
         if (slot < 0) {
           slot = i;
+          bits_[l][c >> 6] |= 1ull << (c & 63);
           touched_[l].push_back(c);
         } else if (points[slot].grad_norm < p.grad_norm) {
           slot = i;
@@ -68,7 +73,11 @@ class EdgeIndex {
     if (!(x_px >= 0.f && y_px >= 0.f)) return -1;
     const int ix = static_cast<int>(x_px) >> level, iy = static_cast<int>(y_px) >> level;
     if (ix >= lw_[level] || iy >= lh_[level]) return -1;
-    return grid_[level][iy * lw_[level] + ix];
+    const int c = iy * lw_[level] + ix;
+    // Most cells are empty: the occupancy bits (a small array that stays in cache) spare
+    // the load from the large id grid, a cache miss, for them.
+    if (!((bits_[level][c >> 6] >> (c & 63)) & 1)) return -1;
+    return grid_[level][c];
   }
   int levels() const { return levels_; }
   int width() const { return width_; }
@@ -81,6 +90,7 @@ class EdgeIndex {
     levels_ = levels;
     for (int l = 0; l < kMaxLevels; ++l) {
       grid_[l].clear();
+      bits_[l].clear();
       touched_[l].clear();
       lw_[l] = lh_[l] = 0;
     }
@@ -88,6 +98,7 @@ class EdgeIndex {
       lw_[l] = (width + (1 << l) - 1) >> l;
       lh_[l] = (height + (1 << l) - 1) >> l;
       grid_[l].assign(static_cast<size_t>(lw_[l]) * lh_[l], -1);
+      bits_[l].assign((static_cast<size_t>(lw_[l]) * lh_[l] + 63) / 64, 0);
       touched_[l].reserve(8192);
     }
   }
@@ -95,6 +106,7 @@ class EdgeIndex {
   int width_ = 0, height_ = 0, levels_ = 0;
   int lw_[kMaxLevels] = {0}, lh_[kMaxLevels] = {0};
   std::vector<int> grid_[kMaxLevels];
+  std::vector<uint64_t> bits_[kMaxLevels];  // 1 bit per cell: occupied (grid_ >= 0)
   std::vector<int> touched_[kMaxLevels];
 };
 
