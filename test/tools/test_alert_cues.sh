@@ -11,6 +11,7 @@ BUILD=${1:?usage: test_alert_cues.sh BUILD_DIR}
 BUILD=$(cd "$BUILD" && pwd)
 AC="$BUILD/devel/lib/thin_wire_vo/alert_cues"
 [ -x "$AC" ] || { echo "FAIL: $AC not built"; exit 1; }
+SRC="$(cd "$(dirname "$0")/../.." && pwd)"
 # shellcheck source=ros_test_lib.sh
 source "$(dirname "$0")/ros_test_lib.sh"
 ros_env
@@ -26,13 +27,9 @@ start_roscore
 cat > "$TMP/pub.py" <<'EOF'
 import math, sys, time, rospy
 from thin_wire_vo.msg import WireAlert, WireAlertArray
+from alert_publisher import connected_publisher
 mode = sys.argv[1]
-rospy.init_node("alert_script", anonymous=True)
-pub = rospy.Publisher("/thin_wire_vo/alerts", WireAlertArray, queue_size=500)
-t_end = time.time() + 10
-while pub.get_num_connections() == 0 and time.time() < t_end:
-    time.sleep(0.05)
-time.sleep(0.3)
+pub = connected_publisher(queue_size=500)
 T0 = 1000.0
 def alert(level, bearing, ttc, dist):
     a = WireAlert(); a.id = 7; a.level = level; a.bearing = bearing
@@ -64,7 +61,7 @@ EOF
 "$AC" __name:=cues_wav alerts:=/thin_wire_vo/alerts _wav_out:="$TMP/cues.wav" > "$TMP/node.log" 2>&1 &
 NODE_PID=$!
 T0=$(date +%s%N)
-/usr/bin/python3 "$TMP/pub.py" full > "$TMP/pub.log" 2>&1 || bad "publisher: $(tail -3 "$TMP/pub.log")"
+PYTHONPATH="$SRC/test/tools:${PYTHONPATH:-}" /usr/bin/python3 "$TMP/pub.py" full > "$TMP/pub.log" 2>&1 || bad "publisher: $(tail -3 "$TMP/pub.log")"
 kill -INT "$NODE_PID"
 wait "$NODE_PID"
 rc=$?
@@ -149,7 +146,7 @@ grep -q "torso wire, right" "$TMP/node.log" && grep -q "HEAD wire, left" "$TMP/n
 # 2. SIGKILL: the periodically rewritten header keeps the file valid.
 "$AC" __name:=cues_killed alerts:=/thin_wire_vo/alerts _wav_out:="$TMP/killed.wav" _wav_flush_s:=0.5 > "$TMP/node2.log" 2>&1 &
 NODE_PID=$!
-/usr/bin/python3 "$TMP/pub.py" short > "$TMP/pub2.log" 2>&1
+PYTHONPATH="$SRC/test/tools:${PYTHONPATH:-}" /usr/bin/python3 "$TMP/pub.py" short > "$TMP/pub2.log" 2>&1
 kill -KILL "$NODE_PID"
 wait "$NODE_PID" 2>/dev/null
 NODE_PID=""
@@ -166,7 +163,7 @@ EOF
 # 3. Audio device (own node name: ~ params set above stay on the master): plays, or (no device here) warns once and keeps running.
 "$AC" __name:=cues_device alerts:=/thin_wire_vo/alerts > "$TMP/node3.log" 2>&1 &
 NODE_PID=$!
-/usr/bin/python3 "$TMP/pub.py" short > "$TMP/pub3.log" 2>&1
+PYTHONPATH="$SRC/test/tools:${PYTHONPATH:-}" /usr/bin/python3 "$TMP/pub.py" short > "$TMP/pub3.log" 2>&1
 if kill -0 "$NODE_PID" 2>/dev/null; then
   if grep -q "playing cues on ALSA device" "$TMP/node3.log"; then
     ok "audio device: playing"

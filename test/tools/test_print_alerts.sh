@@ -16,12 +16,8 @@ start_roscore
 cat > "$TMP/pub.py" <<'PY'
 import time, rospy
 from thin_wire_vo.msg import WireAlert, WireAlertArray
-rospy.init_node("alert_script", anonymous=True)
-pub = rospy.Publisher("/thin_wire_vo/alerts", WireAlertArray, queue_size=100)
-t_end = time.time() + 10
-while pub.get_num_connections() == 0 and time.time() < t_end:
-    time.sleep(0.05)
-time.sleep(0.3)
+from alert_publisher import connected_publisher
+pub = connected_publisher(queue_size=100)
 for k in range(60):  # 3 s at 20 Hz: torso wire on the right approaching from 5.2 m at 1.3 m/s
     m = WireAlertArray()
     m.header.stamp = rospy.Time.from_sec(100.0 + 0.05 * k)
@@ -37,7 +33,7 @@ PY
 /usr/bin/python3 "$SRC/scripts/print_alerts.py" /thin_wire_vo/alerts > "$TMP/out.txt" 2>&1 &
 NODE_PID=$!
 sleep 1.5
-/usr/bin/python3 "$TMP/pub.py" > "$TMP/pub.log" 2>&1 || bad "publisher: $(tail -3 "$TMP/pub.log")"
+PYTHONPATH="$SRC/test/tools:${PYTHONPATH:-}" /usr/bin/python3 "$TMP/pub.py" > "$TMP/pub.log" 2>&1 || bad "publisher: $(tail -3 "$TMP/pub.log")"
 kill -INT "$NODE_PID" 2>/dev/null; wait "$NODE_PID" 2>/dev/null; NODE_PID=""
 cat "$TMP/out.txt"
 FIRST=$(grep -m1 "WIRE ahead" "$TMP/out.txt" || true)
