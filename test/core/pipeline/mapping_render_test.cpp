@@ -15,12 +15,7 @@
 namespace twv {
 namespace {
 
-using test::Corridor;
-using test::render;
-using test::smallCamera;
-using test::walkPose;
-
-constexpr double kDt = 1.0 / 30.0;
+using namespace test;  // rendered corridor walk: Corridor, render, smallCamera, walkPose, kDt
 
 struct DepthStats {
   int n = 0;

@@ -14,12 +14,7 @@
 namespace twv {
 namespace {
 
-using test::Corridor;
-using test::render;
-using test::smallCamera;
-using test::walkPose;
-
-constexpr double kDt = 1.0 / 30.0;
+using namespace test;  // rendered corridor walk: Corridor, render, smallCamera, walkPose, kDt
 
 // The VO alone, in visual units: no IMU, no camera-height scale.
 PipelineParams voOnly() {

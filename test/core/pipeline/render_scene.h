@@ -17,6 +17,8 @@
 namespace twv {
 namespace test {
 
+constexpr double kDt = 1.0 / 30.0;  // s, frame interval of the rendered walks
+
 inline float hash01(int a, int b, int c) {
   uint32_t h = static_cast<uint32_t>(a) * 73856093u ^ static_cast<uint32_t>(b) * 19349663u ^
                static_cast<uint32_t>(c) * 83492791u;
