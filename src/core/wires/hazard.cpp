@@ -100,7 +100,12 @@ HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, do
   }
   g.min_height_m = min_h;
   g.passed = any_band && !any_band_not_behind;
-  if (best_contact < 0) return g;
+  // Where the wire crosses the walking line at hazard height, that crossing is the contact
+  // (the distance told is the distance to it): once it is passed_margin_m behind, the user
+  // has passed the wire, even if an oblique wire's far corridor end is still a little ahead.
+  if (ns > kSamples && samples[kSamples].band && samples[kSamples].a < -p.passed_margin_m)
+    g.passed = true;
+  if (g.passed || best_contact < 0) return g;
   // A line running along the path (wall edge, shelf, a wire ending in the corridor) is a
   // hazard at its near end only while that end is ahead: once the user walks beside it, it
   // would otherwise stay "0 m ahead" as long as it runs alongside. It counts as passed.

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <bitset>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <sstream>
 
@@ -150,6 +152,7 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   positive("depth_prior_rel", p.depth_prior_rel);
   nonneg("min_alert_length_m", p.min_alert_length_m);
   nonneg("min_crossing_angle_deg", p.min_crossing_angle_deg);
+  nonneg("min_alert_crossing_angle_deg", p.min_alert_crossing_angle_deg);
   positive("max_ground_disagreement_m", p.max_ground_disagreement_m);
   if (e.tellp() == 0) {
     if (!(p.max_depth_m > p.min_depth_m))
@@ -196,6 +199,14 @@ struct WireStage::Impl {
   Eigen::Vector3d up_cam = Eigen::Vector3d::UnitZ();
   double ground_z = 0.0;
   WireStageStats* stats = nullptr;
+
+  // Debug dump (TWV_WIRE_DUMP=file): per-chain status of this frame.
+  struct ChainDbg {
+    int chain, status, npts, nsamp, nmatch;
+    double rho_med, rel_med;
+  };
+  std::vector<ChainDbg> dbg;
+  FILE* dump = nullptr;
 
   // Scratch (reused).
   std::vector<int> chain_slot;  // chain id -> fragment index this frame
@@ -565,8 +576,40 @@ struct WireStage::Impl {
       }
     }
     stats->candidate_chains = static_cast<int>(chains.size());
+    dbg.clear();
     for (Fragment& f : chains) {
-      if (static_cast<int>(f.samples.size()) >= p.min_fit_points && build(&f, true)) {
+      ChainDbg d{m.points[f.points[0]].chain,
+                 0,
+                 static_cast<int>(f.points.size()),
+                 static_cast<int>(f.samples.size()),
+                 0,
+                 0.0,
+                 0.0};
+      if (dump) {
+        std::vector<double> r, rs;
+        for (int pid : f.points) {
+          const EdgePoint& e = m.points[pid];
+          if (e.matches >= p.min_matches) ++d.nmatch;
+          if (std::isfinite(e.inv_depth) && e.inv_depth > 0 && e.matches >= 1) {
+            r.push_back(e.inv_depth * in->inv_depth_scale);
+            rs.push_back(e.inv_depth_sigma / e.inv_depth);
+          }
+        }
+        d.rho_med = medianOf(r);
+        d.rel_med = medianOf(rs);
+      }
+      const int rs0 = stats->rejected_shape, rg0 = stats->rejected_ground,
+                rv0 = stats->rejected_vertical;
+      const bool enough = static_cast<int>(f.samples.size()) >= p.min_fit_points;
+      const bool ok = enough && build(&f, true);
+      d.status = ok                               ? 0
+                 : !enough                        ? 4
+                 : stats->rejected_ground > rg0   ? 2
+                 : stats->rejected_vertical > rv0 ? 3
+                 : stats->rejected_shape > rs0    ? 1
+                                                  : 5;
+      dbg.push_back(d);
+      if (ok) {
         ++stats->fitted_chains;
         frags->push_back(std::move(f));
       } else if (!f.ground && static_cast<int>(f.points.size()) >= p.min_chain_points) {
@@ -1062,6 +1105,57 @@ struct WireStage::Impl {
                  tracks.end());
   }
 
+  void writeDump(const WireFrameOutput* out) {
+    const Eigen::Isometry3d& T = in->T_odom_cam;
+    std::fprintf(dump, "F %.6f %d %d %.5f %.4f %d %d", in->stamp_s, static_cast<int>(dbg.size()),
+                 static_cast<int>(tracks.size()), in->inv_depth_scale, ground_z,
+                 in->gravity_known ? 1 : 0, in->metric_scale ? 1 : 0);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) std::fprintf(dump, " %.5f", T.matrix()(r, c));
+    std::fprintf(dump, "\n");
+    for (const ChainDbg& d : dbg) {
+      std::fprintf(dump, "C %d %d %d %d %d %.4f %.3f", d.chain, d.status, d.npts, d.nsamp, d.nmatch,
+                   d.rho_med, d.rel_med);
+      if (d.chain < 0 || d.chain >= static_cast<int>(edges->chains.size())) {
+        std::fprintf(dump, "\n");
+        continue;
+      }
+      const EdgeChain& ch = edges->chains[d.chain];
+      for (int k = 0; k < 6; ++k) {
+        const EdgePoint& e = edges->points[ch.first + (k * (ch.num_points - 1)) / 5];
+        std::fprintf(dump, " %.1f %.1f", e.pos_undist_px.x(), e.pos_undist_px.y());
+      }
+      std::fprintf(dump, "\n");
+    }
+    // Long non-candidate chains (2D label misses).
+    for (const EdgeChain& ch : edges->chains) {
+      if (ch.wire_candidate || ch.num_points < 25 || ch.first < 0) continue;
+      const EdgePoint& a = edges->points[ch.first];
+      const EdgePoint& b = edges->points[ch.first + ch.num_points - 1];
+      std::fprintf(dump, "N %d %d %.1f %.1f %.1f %.1f %.1f %.1f\n", ch.id, ch.num_points,
+                   a.pos_undist_px.x(), a.pos_undist_px.y(),
+                   edges->points[ch.first + ch.num_points / 2].pos_undist_px.x(),
+                   edges->points[ch.first + ch.num_points / 2].pos_undist_px.y(),
+                   b.pos_undist_px.x(), b.pos_undist_px.y());
+    }
+    for (const Track& t : tracks) {
+      const Eigen::Vector3d mid = t.curve.pointOdom(0.5 * (t.curve.s_min + t.curve.s_max));
+      const Eigen::Vector3d a = t.curve.pointOdom(t.curve.s_min),
+                            b = t.curve.pointOdom(t.curve.s_max);
+      bool act = false;
+      for (const auto& al : out->alerts) act |= al.id == t.id;
+      int chain0 = t.frame_points.empty() ? -1 : edges->points[t.frame_points[0]].chain;
+      std::fprintf(dump,
+                   "T %u %d %d %d %d %.2f %.3f %.2f %d %.2f %.2f %d %.2f %d %.3f %.3f %.3f %.3f "
+                   "%.3f %.3f %.3f %.3f %.3f %d %d\n",
+                   t.id, t.confirmed ? 1 : 0, t.observed_now ? 1 : 0, t.recentHits(5),
+                   t.triangulated ? 1 : 0, t.isolationScore(), t.curve.length(), t.range_m,
+                   t.geo.hazard ? 1 : 0, t.geo.distance_m, t.geo.height_m, t.geo.level, t.rel_sigma,
+                   act ? 1 : 0, mid.x(), mid.y(), mid.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(),
+                   chain0, t.alert.recentHits(5));
+    }
+  }
+
   double confidence(const Track& t) const {
     const WireParams& p = params;
     const double c_hits = 0.5 + 0.5 * t.recentHits(p.confirm_window) / p.confirm_window;
@@ -1104,7 +1198,11 @@ struct WireStage::Impl {
         t.geo = evaluateHazard(t.curve, walk, ground_z, p);
         // Only a wire long enough to span the corridor may start an alert: short fragments
         // (clutter, a piece of a facade line) are not a hazard the user can be told about.
-        const bool alertable = t.confirmed && t.curve.length() >= p.min_alert_length_m;
+        // Nor a line running (almost) along the walking direction: seen from a forward-moving
+        // camera it lies along the epipolar lines, where parallax does not measure depth.
+        const double sin_cross = std::abs(t.curve.directionOdom().cross(walk.forward_odom).z());
+        const bool alertable = t.confirmed && t.curve.length() >= p.min_alert_length_m &&
+                               sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0);
         if (t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, conf, p)) {
           const HazardGeometry& g = t.alert.reported();
           WireAlertInfo a;
@@ -1137,8 +1235,12 @@ struct WireStage::Impl {
   }
 };
 
-WireStage::WireStage(const WireParams& params) : impl_(new Impl(params)) {}
-WireStage::~WireStage() = default;
+WireStage::WireStage(const WireParams& params) : impl_(new Impl(params)) {
+  if (const char* f = std::getenv("TWV_WIRE_DUMP")) impl_->dump = std::fopen(f, "w");
+}
+WireStage::~WireStage() {
+  if (impl_->dump) std::fclose(impl_->dump);
+}
 
 void WireStage::reset() {
   impl_->resetTracks();
@@ -1207,6 +1309,7 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
       edges.points[pid].label = kLabelWire;
     }
   }
+  if (m.dump) m.writeDump(out);
   out->stats.tracks = static_cast<int>(m.tracks.size());
   out->stats.confirmed = static_cast<int>(out->wires.size());
   out->stats.alerts = static_cast<int>(out->alerts.size());

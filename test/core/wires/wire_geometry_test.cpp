@@ -238,6 +238,19 @@ TEST(HazardGeometry, TimeToContactAndPassing) {
   g = evaluateHazard(wire, walkAlongX(5.0 + p.passed_margin_m + 0.05, 1.3, 1.4), 0.0, p);
   EXPECT_FALSE(g.hazard);
   EXPECT_TRUE(g.passed);
+  // An oblique wire (45 deg) is passed once its crossing of the walking line is behind the
+  // user, although its corridor part on the far side is still up to 0.65 m ahead.
+  std::vector<Eigen::Vector3d> obl;
+  for (int i = 0; i <= 40; ++i) obl.emplace_back(5.0 - 2.0 + 0.1 * i, -2.0 + 0.1 * i, 1.7);
+  std::vector<double> wo(obl.size(), 1.0);
+  WireCurve c;
+  ASSERT_TRUE(fitWireCurve(obl, wo, Eigen::Matrix3d::Identity(), &c, nullptr, nullptr));
+  g = evaluateHazard(c, walkAlongX(5.0 - 0.05, 1.3, 1.4), 0.0, p);
+  EXPECT_TRUE(g.hazard);
+  EXPECT_NEAR(g.distance_m, 0.05, 1e-6);
+  g = evaluateHazard(c, walkAlongX(5.0 + p.passed_margin_m + 0.05, 1.3, 1.4), 0.0, p);
+  EXPECT_FALSE(g.hazard);
+  EXPECT_TRUE(g.passed);
 }
 
 TEST(AlertStateMachine, PersistenceHoldAndPassing) {

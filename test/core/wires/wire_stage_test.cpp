@@ -271,6 +271,36 @@ TEST(WireStage, AlertStartsAfterEvidenceHoldsThroughDropoutAndEndsAfterPassing) 
   EXPECT_TRUE(seen_active);
 }
 
+TEST(WireStage, LineAlongTheWalkingDirectionDoesNotAlert) {
+  // A hanging line at head height running 12 deg off the walking direction through the
+  // corridor (seen end-on: its image lies along the epipolar lines of the forward motion),
+  // and, in a second walk, the same line turned to cross the path at 40 deg.
+  auto run = [&](double angle_deg, const WireParams& p) {
+    const double a = angle_deg * M_PI / 180.0;
+    const Eigen::Vector3d c(6.0, 0.0, 1.9), d(std::cos(a), std::sin(a), 0.0);
+    const auto wire = catenary(c - 3.0 * d, c + 3.0 * d, 0.1);
+    auto scene_at = [&](int, std::set<int>* wires) {
+      Scene s;
+      addBackground(&s);
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(wire, true, true);
+      return s;
+    };
+    int alert_frames = 0;
+    for (const Frame& f : walk(60, scene_at, WalkOptions(), p))
+      alert_frames += f.out.alerts.empty() ? 0 : 1;
+    return alert_frames;
+  };
+  WireParams p;
+  ASSERT_GT(p.min_alert_crossing_angle_deg, 12.0);
+  ASSERT_LT(p.min_alert_crossing_angle_deg, 40.0);
+  EXPECT_EQ(run(12.0, p), 0);
+  EXPECT_GT(run(40.0, p), 20);
+  // Without the gate the end-on line would alert (so the gate, not the scene, decides).
+  p.min_alert_crossing_angle_deg = 0.0;
+  EXPECT_GT(run(12.0, p), 20);
+}
+
 TEST(WireStage, HeightBandsAndCorridorDecideTheAlerts) {
   struct Case {
     const char* name;

@@ -81,6 +81,8 @@ struct WireParams {
   double max_alert_distance_m = 10.0;  // m, crossings farther ahead are not alerted yet
   double min_crossing_angle_deg =
       25.0;  // deg, wire vs walking direction; below: a line along the path, passed once beside it
+  double min_alert_crossing_angle_deg =
+      30.0;  // deg, wire vs walking direction below which no alert starts (depth unobservable)
   double passed_margin_m = 0.1;       // m, a crossing this far behind the camera is passed
   double min_start_distance_m = 0.3;  // m, no new alert for a wire closer than this (passed wires)
   int alert_start_hits = 3;           // hazardous observations in the last alert_window frames
@@ -188,6 +190,11 @@ struct WireParams {
     v("min_crossing_angle_deg", min_crossing_angle_deg,
       "deg, a wire closer than this to the walking direction runs along the path: it is a "
       "hazard at its near end only while that end is ahead, passed once the user is beside it");
+    v("min_alert_crossing_angle_deg", min_alert_crossing_angle_deg,
+      "deg, a wire closer than this to the walking direction does not start an alert: its image "
+      "runs along the epipolar lines of forward motion, so its depth (and the 3D line itself) is "
+      "not observable; such lines are edges seen end-on (poles, facade edges near the focus of "
+      "expansion)");
     v("passed_margin_m", passed_margin_m,
       "m, a crossing this far behind the camera counts as passed");
     v("min_start_distance_m", min_start_distance_m,

@@ -16,6 +16,10 @@
 // views holding one or both edges agree; (5) confirmed wires get the hazard geometry and
 // an alert state machine. Points of confirmed wires are labelled kLabelWire in the edge map.
 //
+// Diagnostics: with the environment variable TWV_WIRE_DUMP=FILE set, every frame's candidate
+// chains (fit result, depth counts, image samples), long non-candidate chains and tracks
+// (state, hazard geometry) are written to FILE as text (F/C/N/T lines, see writeDump).
+//
 // Not thread-safe; one instance per pipeline. Call reset() whenever odom is re-defined
 // (tracking reset); a change of gravity_known from false to true resets by itself.
 #pragma once
