@@ -160,6 +160,18 @@ bool AlertStateMachine::update(double stamp_s, bool confirmed, bool observed_haz
     } else if (stamp_s - last_hazard_stamp_ > p.alert_hold_s) {
       active_ = false;
     }
+    // At the wire ("0 m") for longer than contact_hold_s: the user has reached it; the wire,
+    // by then above the field of view, is no longer measured, and a late "passed" (a depth
+    // a little too far) would keep telling "0 m". End, and ask for fresh evidence.
+    if (active_ && reported_.distance_m <= kAtContactM) {
+      if (!std::isfinite(at_contact_stamp_)) at_contact_stamp_ = stamp_s;
+      if (stamp_s - at_contact_stamp_ > p.contact_hold_s) {
+        active_ = false;
+        history_ = 0;
+      }
+    } else {
+      at_contact_stamp_ = std::numeric_limits<double>::quiet_NaN();
+    }
   } else if (confirmed && geo.hazard && confidence >= p.min_alert_confidence &&
              recentHits(p.alert_window) >= p.alert_start_hits &&
              geo.distance_m >= p.min_start_distance_m) {
@@ -167,6 +179,7 @@ bool AlertStateMachine::update(double stamp_s, bool confirmed, bool observed_haz
     // overhead, or too late to be of use; a running alert continues to contact.)
     active_ = true;
     last_hazard_stamp_ = stamp_s;
+    at_contact_stamp_ = std::numeric_limits<double>::quiet_NaN();
     reported_ = geo;
   }
   return active_;

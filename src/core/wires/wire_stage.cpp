@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <iterator>
 #include <sstream>
 
 #include "thin_wire_vo/core/common/timing.h"
@@ -145,6 +146,7 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   nonneg("corridor_margin_m", p.corridor_margin_m);
   nonneg("height_margin_m", p.height_margin_m);
   nonneg("alert_hold_s", p.alert_hold_s);
+  nonneg("contact_hold_s", p.contact_hold_s);
   nonneg("isolation_exclude_px", p.isolation_exclude_px);
   positive("track_gate_px", p.track_gate_px);
   positive("ray_angle_sigma_rad", p.ray_angle_sigma_rad);
@@ -1070,6 +1072,87 @@ struct WireStage::Impl {
     return true;
   }
 
+  // Tracks of one wire (its pieces, seen as separate chains at first, or a tentative
+  // triangulated beside a track) are merged once their curves agree as fragments of one
+  // wire would (same gates): one wire, one id, one extent for the hazard. The keeper is the
+  // track with a running alert, else the confirmed one, else the older.
+  void mergeTracks(double stamp) {
+    const WireParams& p = params;
+    const double cmin = cosDeg(p.merge_max_angle_deg);
+    auto rank = [](const Track& t) {
+      return (t.alert.active() ? 4 : 0) + (t.confirmed_once ? 2 : 0);
+    };
+    bool changed = true;
+    while (changed) {
+      changed = false;
+      for (size_t i = 0; i < tracks.size() && !changed; ++i) {
+        for (size_t j = i + 1; j < tracks.size() && !changed; ++j) {
+          Track& a = tracks[i];
+          Track& b = tracks[j];
+          if (!a.observed_now && !b.observed_now) continue;  // both unchanged since last check
+          if (directionCos(a.curve, b.curve) < cmin) continue;
+          const bool a_long = a.curve.length() >= b.curve.length();
+          const WireCurve& big = a_long ? a.curve : b.curve;
+          const WireCurve& small = a_long ? b.curve : a.curve;
+          if (gateDistance(big, small, p.merge_dist_abs_m, p.merge_dist_rel, p.merge_max_gap_m) >
+              1.0)
+            continue;
+          const bool keep_a = rank(a) != rank(b) ? rank(a) > rank(b) : a.id < b.id;
+          absorb(keep_a ? &a : &b, keep_a ? b : a, stamp);
+          tracks.erase(tracks.begin() + (keep_a ? j : i));
+          changed = true;
+        }
+      }
+    }
+  }
+
+  void absorb(Track* k, const Track& o, double stamp) {
+    // Observations and views, in time order (views of one frame are one view).
+    std::deque<ObsRecord> obs;
+    std::merge(k->obs.begin(), k->obs.end(), o.obs.begin(), o.obs.end(), std::back_inserter(obs),
+               [](const ObsRecord& x, const ObsRecord& y) { return x.stamp < y.stamp; });
+    while (static_cast<int>(obs.size()) > 2 * params.track_max_observations) obs.pop_front();
+    k->obs = std::move(obs);
+    std::deque<RayBundle> views;
+    std::deque<RayBundle>::const_iterator vi = k->views.cbegin(), vj = o.views.cbegin();
+    while (vi != k->views.cend() || vj != o.views.cend()) {
+      const RayBundle* next;
+      if (vj == o.views.cend() || (vi != k->views.cend() && vi->stamp <= vj->stamp))
+        next = &*vi++;
+      else
+        next = &*vj++;
+      if (!views.empty() && views.back().stamp == next->stamp) {
+        RayBundle& v = views.back();
+        v.dirs_odom.insert(v.dirs_odom.end(), next->dirs_odom.begin(), next->dirs_odom.end());
+        v.ridge_odom.insert(v.ridge_odom.end(), next->ridge_odom.begin(), next->ridge_odom.end());
+      } else {
+        views.push_back(*next);
+      }
+    }
+    k->views = std::move(views);
+    k->hits |= o.hits;
+    k->last_seen = std::max(k->last_seen, o.last_seen);
+    k->iso_behind += o.iso_behind;
+    k->iso_same += o.iso_same;
+    k->confirmed_once = k->confirmed_once || o.confirmed_once;
+    k->observed_now = k->observed_now || o.observed_now;
+    k->rel_sigma = std::min(k->rel_sigma, o.rel_sigma);
+    k->frame_points.insert(k->frame_points.end(), o.frame_points.begin(), o.frame_points.end());
+    k->frame_loose.insert(k->frame_loose.end(), o.frame_loose.begin(), o.frame_loose.end());
+    if (!k->alert.active() && o.alert.active()) k->alert = o.alert;
+    // Curve: refit from the joint per-point observations; a triangulated curve is kept and
+    // only extended over the other's extent.
+    const double s0 = k->curve.project(o.curve.pointOdom(o.curve.s_min), nullptr, nullptr);
+    const double s1 = k->curve.project(o.curve.pointOdom(o.curve.s_max), nullptr, nullptr);
+    if (!k->obs.empty()) refitTrack(k, stamp);
+    if (k->triangulated) {
+      k->curve.s_min = std::min(k->curve.s_min, std::min(s0, s1));
+      k->curve.s_max = std::max(k->curve.s_max, std::max(s0, s1));
+    } else if (!k->obs.empty()) {
+      k->curve = k->curve_depth;
+    }
+  }
+
   double visibleFraction(const Track& t) const {
     std::vector<Eigen::Vector3d> s;
     t.curve.sample(16, &s);
@@ -1162,8 +1245,7 @@ struct WireStage::Impl {
     const double c_depth =
         std::min(1.0, std::max(0.2, 1.0 - t.rel_sigma / p.max_rel_inv_depth_sigma));
     const double c_iso = std::min(1.0, t.isolationScore() / 0.75);
-    const double c_scale = std::min(1.0, std::max(0.0, in->scale_confidence));
-    return std::min(1.0, std::max(0.0, c_hits * c_depth * c_iso * c_scale));
+    return std::min(1.0, std::max(0.0, c_hits * c_depth * c_iso));
   }
 
   void hazards(double stamp, WireFrameOutput* out) {
@@ -1189,8 +1271,14 @@ struct WireStage::Impl {
       walk.speed_mps = 0.0;
       walk.from_velocity = false;
     }
+    // The scale's confidence scales the reported confidence (distances may be off), but
+    // does not decide whether a wire is told: that it is there and at head or torso height
+    // holds at any plausible scale (heights and the corridor scale with it only by tens of
+    // cm), and a wire not told is the costly error. It is often low for the whole walk.
+    const double c_scale = std::min(1.0, std::max(0.0, in->scale_confidence));
     for (Track& t : tracks) {
-      const double conf = confidence(t);
+      const double evidence = confidence(t);
+      const double conf = evidence * c_scale;
       if (!can_alert || !have_walk) {
         t.alert.clear();
         t.geo = HazardGeometry();
@@ -1203,7 +1291,7 @@ struct WireStage::Impl {
         const double sin_cross = std::abs(t.curve.directionOdom().cross(walk.forward_odom).z());
         const bool alertable = t.confirmed && t.curve.length() >= p.min_alert_length_m &&
                                sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0);
-        if (t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, conf, p)) {
+        if (t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p)) {
           const HazardGeometry& g = t.alert.reported();
           WireAlertInfo a;
           a.id = t.id;
@@ -1298,6 +1386,7 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
   out->stats.loose_chains = static_cast<int>(loose.size());
   m.associateTentatives(loose, in.stamp_s);
   m.promoteTentatives(in.stamp_s);
+  m.mergeTracks(in.stamp_s);
   m.lifecycle(in.stamp_s);
   m.hazards(in.stamp_s, out);
   m.last_stamp = in.stamp_s;

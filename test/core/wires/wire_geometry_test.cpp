@@ -310,6 +310,17 @@ TEST(AlertStateMachine, PersistenceHoldAndPassing) {
   AlertStateMachine f;
   for (int i = 0; i < 3; ++i) f.update(t += dt, true, true, haz, 0.9, p);
   EXPECT_TRUE(f.update(t += dt, true, true, at_body, 0.9, p));
+  // Telling "0 m" (at the wire) ends after contact_hold_s, and does not start again.
+  HazardGeometry at_wire = haz;
+  at_wire.distance_m = 0.0;
+  AlertStateMachine g;
+  for (int i = 0; i < 3; ++i) g.update(t += dt, true, true, haz, 0.9, p);
+  const double t_contact = t + dt;
+  bool on_at_wire = true;
+  while (t < t_contact + p.contact_hold_s - 1e-6)
+    on_at_wire &= g.update(t += dt, true, true, at_wire, 0.9, p);
+  EXPECT_TRUE(on_at_wire) << "on while at the wire for up to contact_hold_s";
+  for (int i = 0; i < 20; ++i) EXPECT_FALSE(g.update(t += dt, true, true, at_wire, 0.9, p));
 }
 
 }  // namespace

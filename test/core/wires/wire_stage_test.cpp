@@ -46,6 +46,7 @@ struct WalkOptions {
   double x0 = 0.0;
   uint32_t seed = 1;
   double ground_z = 0.0;  // ground estimate handed to the stage (true ground: z = 0)
+  double scale_confidence = 0.9;
 };
 
 // Runs `frames` frames; scene_at(k) gives the scene of frame k and the index of the wire
@@ -72,7 +73,7 @@ std::vector<Frame> walk(int frames, const std::function<Scene(int, std::set<int>
     in.T_odom_cam = T;
     in.gravity_known = o.gravity;
     in.metric_scale = o.metric;
-    in.scale_confidence = 0.9;
+    in.scale_confidence = o.scale_confidence;
     in.ground_z_m = o.ground_z;
     in.camera_height_m = kCamZ;
     in.v_odom_mps = Eigen::Vector3d(o.speed, 0, 0);
@@ -203,6 +204,54 @@ TEST(WireStage, MergesFragmentsOfOneWire) {
     EXPECT_EQ(f.wire_points_elsewhere, 0);
   }
   EXPECT_EQ(ids.size(), 1u);
+}
+
+TEST(WireStage, TracksOfOneWireMergeIntoTheOlderId) {
+  // Frames 0..11 only the left end of the wire is seen (a short track); from frame 12 the
+  // whole wire: a longer observation that the short track's gate does not take (most of it
+  // lies beyond the short track's end), so it starts a second track first. The two are one
+  // wire: one track, with the older id, spanning the wire.
+  const auto wire = headWire(6.0);
+  std::vector<Eigen::Vector3d> left;
+  for (const auto& q : wire)
+    if (q.y() < -2.2) left.push_back(q);
+  auto scene_at = [&](int k, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(k < 12 ? left : wire, true, true);
+    return s;
+  };
+  const auto log = walk(30, scene_at);
+  ASSERT_EQ(log[11].out.wires.size(), 1u);
+  const uint32_t first_id = log[11].out.wires[0].id;
+  for (size_t k = 14; k < log.size(); ++k) {
+    const Frame& f = log[k];
+    EXPECT_EQ(f.out.stats.tracks, 1) << "frame " << k;
+    ASSERT_EQ(f.out.wires.size(), 1u) << "frame " << k;
+    EXPECT_EQ(f.out.wires[0].id, first_id) << "frame " << k;
+    EXPECT_GT((f.out.wires[0].points_odom.front() - f.out.wires[0].points_odom.back()).norm(), 6.0)
+        << "frame " << k;
+  }
+}
+
+TEST(WireStage, LowScaleConfidenceScalesTheReportedConfidenceButStillAlerts) {
+  auto scene_at = [&](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(headWire(5.0), true, true);
+    return s;
+  };
+  WalkOptions sure, unsure;
+  unsure.scale_confidence = 0.05;  // below min_alert_confidence
+  const auto a = walk(30, scene_at, sure), b = walk(30, scene_at, unsure);
+  for (int k = 10; k < 30; ++k) {
+    ASSERT_EQ(a[k].out.alerts.size(), 1u) << "frame " << k;
+    ASSERT_EQ(b[k].out.alerts.size(), 1u) << "frame " << k;
+    EXPECT_NEAR(b[k].out.alerts[0].confidence, a[k].out.alerts[0].confidence * 0.05 / 0.9, 1e-5);
+    EXPECT_NEAR(b[k].out.alerts[0].distance_m, a[k].out.alerts[0].distance_m, 1e-6);
+  }
 }
 
 TEST(WireStage, TrackIdSurvivesMissedFramesAndSway) {

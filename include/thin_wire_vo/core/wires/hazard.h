@@ -70,6 +70,9 @@ class AlertStateMachine {
   uint32_t history_ = 0;  // bit i: hazardous observation i frames ago
   bool active_ = false;
   double last_hazard_stamp_ = -std::numeric_limits<double>::infinity();
+  double at_contact_stamp_ =
+      std::numeric_limits<double>::quiet_NaN();  // s, since when the distance told is ~0
+  static constexpr double kAtContactM = 0.05;    // m, "at the wire"
   HazardGeometry reported_;
 };
 

@@ -88,6 +88,7 @@ struct WireParams {
   int alert_start_hits = 3;           // hazardous observations in the last alert_window frames
   int alert_window = 5;               // frames
   double alert_hold_s = 0.4;          // s, an alert outlives a loss of hazard geometry this long
+  double contact_hold_s = 0.1;        // s, an alert at 0 m (at the wire) ends after this
   double min_alert_confidence = 0.2;  // 0..1
   double min_alert_length_m =
       1.0;  // m, fitted extent a track needs to start an alert (a path-crossing wire spans it)
@@ -205,7 +206,12 @@ struct WireParams {
     v("alert_window", alert_window, "frames of the alert start window");
     v("alert_hold_s", alert_hold_s,
       "s, an alert outlives a loss of hazard geometry this long (no flicker)");
-    v("min_alert_confidence", min_alert_confidence, "0..1, minimal confidence of an alert");
+    v("contact_hold_s", contact_hold_s,
+      "s, an alert telling 0 m (the user at the wire) ends after this long: the wire is then "
+      "above the field of view and no longer measured, and telling 0 m on is no help");
+    v("min_alert_confidence", min_alert_confidence,
+      "0..1, minimal evidence confidence of an alert (recent hits x depth sigma x isolation; the "
+      "scale confidence only multiplies the reported confidence)");
     v("min_alert_length_m", min_alert_length_m,
       "m, fitted 3D extent a wire track needs before it may start an alert (a wire crossing the "
       "path spans the corridor; short fragments are clutter)");
