@@ -175,6 +175,7 @@ wires:
   same_surface_ratio: 0.15  # neighbour on the same surface if |rho - rho_wire| < ratio rho_wire
   neighbour_max_rel_sigma: 0.3  # max sigma(rho)/rho of a neighbour used as evidence
   min_isolation_score: 0.5  # 0..1, min (behind+1)/(behind+same+2) of a confirmed wire
+  min_isolation_below_camera: 0.6  # 0..1, min isolation score for an alert about a wire lower than the camera: seen from above, what lies behind it is the textured ground, so a real wire shows background edges behind it (above the camera the background may be empty sky, no evidence either way)
   merge_max_angle_deg: 12  # deg, max angle between fragments merged into one wire
   merge_dist_abs_m: 0.12  # m, fragment merge distance gate (absolute part)
   merge_dist_rel: 0.12  # fraction of the range added to the merge gate

@@ -1289,8 +1289,14 @@ struct WireStage::Impl {
         // Nor a line running (almost) along the walking direction: seen from a forward-moving
         // camera it lies along the epipolar lines, where parallax does not measure depth.
         const double sin_cross = std::abs(t.curve.directionOdom().cross(walk.forward_odom).z());
-        const bool alertable = t.confirmed && t.curve.length() >= p.min_alert_length_m &&
-                               sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0);
+        // Below the camera the background is the ground, which has edges: a wire there must
+        // have shown background behind it (without, it is as likely a line on a surface).
+        const double cam_h = in->T_odom_cam.translation().z() - ground_z;
+        const bool below = t.geo.hazard && t.geo.height_m < cam_h;
+        const bool alertable =
+            t.confirmed && t.curve.length() >= p.min_alert_length_m &&
+            sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0) &&
+            (!below || t.isolationScore() >= p.min_isolation_below_camera);
         if (t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p)) {
           const HazardGeometry& g = t.alert.reported();
           WireAlertInfo a;

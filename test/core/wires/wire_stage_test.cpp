@@ -350,6 +350,30 @@ TEST(WireStage, LineAlongTheWalkingDirectionDoesNotAlert) {
   EXPECT_GT(run(12.0, p), 20);
 }
 
+TEST(WireStage, WireBelowTheCameraNeedsBackgroundBehindIt) {
+  // Without any background there is no isolation evidence. Above the camera (sky behind)
+  // that is no reason to stay silent; below it (the ground behind) it is.
+  auto run = [&](double z, bool background, const WireParams& p = WireParams()) {
+    auto scene_at = [&](int, std::set<int>* wires) {
+      Scene s;
+      if (background) addBackground(&s);
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(catenary({5.0, -4.0, z}, {5.0, 4.0, z}, 0.05), true, true);
+      return s;
+    };
+    int alert_frames = 0;
+    for (const Frame& f : walk(40, scene_at, WalkOptions(), p))
+      alert_frames += f.out.alerts.empty() ? 0 : 1;
+    return alert_frames;
+  };
+  EXPECT_GT(run(2.0, false), 20);  // head height, nothing behind
+  EXPECT_EQ(run(1.1, false), 0);   // torso height below the camera, nothing behind
+  EXPECT_GT(run(1.1, true), 20);   // the same with the far background behind it
+  WireParams no_gate;
+  no_gate.min_isolation_below_camera = 0.0;
+  EXPECT_GT(run(1.1, false, no_gate), 20);  // the gate, not the scene, silences it
+}
+
 TEST(WireStage, HeightBandsAndCorridorDecideTheAlerts) {
   struct Case {
     const char* name;

@@ -36,6 +36,8 @@ struct WireParams {
   double same_surface_ratio = 0.15;  // neighbour is on the same surface if |d rho| < ratio rho_wire
   double neighbour_max_rel_sigma = 0.3;  // sigma(rho)/rho of a neighbour that counts as evidence
   double min_isolation_score = 0.5;      // 0..1, (behind+1)/(behind+same+2) a wire must keep
+  double min_isolation_below_camera =
+      0.6;  // 0..1, isolation score an alert needs for a wire below the camera (ground behind)
 
   // --- Fragment merging (same frame).
   double merge_max_angle_deg = 12.0;  // deg, between horizontal directions
@@ -137,6 +139,10 @@ struct WireParams {
       "max sigma(rho)/rho of a neighbour used as evidence");
     v("min_isolation_score", min_isolation_score,
       "0..1, min (behind+1)/(behind+same+2) of a confirmed wire");
+    v("min_isolation_below_camera", min_isolation_below_camera,
+      "0..1, min isolation score for an alert about a wire lower than the camera: seen from above, "
+      "what lies behind it is the textured ground, so a real wire shows background edges behind it "
+      "(above the camera the background may be empty sky, no evidence either way)");
     v("merge_max_angle_deg", merge_max_angle_deg,
       "deg, max angle between fragments merged into one wire");
     v("merge_dist_abs_m", merge_dist_abs_m, "m, fragment merge distance gate (absolute part)");
