@@ -175,6 +175,7 @@ wires:
   same_surface_ratio: 0.15  # neighbour on the same surface if |rho - rho_wire| < ratio rho_wire
   neighbour_max_rel_sigma: 0.3  # max sigma(rho)/rho of a neighbour used as evidence
   min_isolation_score: 0.5  # 0..1, min (behind+1)/(behind+same+2) of a confirmed wire
+  min_isolation_below_camera: 0.6  # 0..1, min isolation score for an alert about a wire lower than the camera: seen from above, what lies behind it is the textured ground, so a real wire shows background edges behind it (above the camera the background may be empty sky, no evidence either way)
   merge_max_angle_deg: 12  # deg, max angle between fragments merged into one wire
   merge_dist_abs_m: 0.12  # m, fragment merge distance gate (absolute part)
   merge_dist_rel: 0.12  # fraction of the range added to the merge gate
@@ -207,11 +208,13 @@ wires:
   walk_direction_tau_s: 1  # s, low-pass time constant of the walking velocity
   max_alert_distance_m: 10  # m, corridor crossings farther ahead are not alerted
   min_crossing_angle_deg: 25  # deg, a wire closer than this to the walking direction runs along the path: it is a hazard at its near end only while that end is ahead, passed once the user is beside it
+  min_alert_crossing_angle_deg: 30  # deg, a wire closer than this to the walking direction does not start an alert: its image runs along the epipolar lines of forward motion, so its depth (and the 3D line itself) is not observable; such lines are edges seen end-on (poles, facade edges near the focus of expansion)
   passed_margin_m: 0.1  # m, a crossing this far behind the camera counts as passed
   min_start_distance_m: 0.3  # m, a new alert does not start for a wire closer than this along the walking direction (a passed wire seen again overhead; a running alert continues to contact)
   alert_start_hits: 3  # hazardous observations in the last alert_window frames that start an alert
   alert_window: 5  # frames of the alert start window
   alert_hold_s: 0.4  # s, an alert outlives a loss of hazard geometry this long (no flicker)
-  min_alert_confidence: 0.2  # 0..1, minimal confidence of an alert
+  contact_hold_s: 0.1  # s, an alert telling 0 m (the user at the wire) ends after this long: the wire is then above the field of view and no longer measured, and telling 0 m on is no help
+  min_alert_confidence: 0.2  # 0..1, minimal evidence confidence of an alert (recent hits x depth sigma x isolation; the scale confidence only multiplies the reported confidence)
   min_alert_length_m: 1  # m, fitted 3D extent a wire track needs before it may start an alert (a wire crossing the path spans the corridor; short fragments are clutter)
   max_ground_disagreement_m: 0.3  # m, a ground estimate farther than this from camera z - camera_height_m is not trusted (scale or ground-plane error); heights then come from the configured camera height

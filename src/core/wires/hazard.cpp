@@ -100,7 +100,12 @@ HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, do
   }
   g.min_height_m = min_h;
   g.passed = any_band && !any_band_not_behind;
-  if (best_contact < 0) return g;
+  // Where the wire crosses the walking line at hazard height, that crossing is the contact
+  // (the distance told is the distance to it): once it is passed_margin_m behind, the user
+  // has passed the wire, even if an oblique wire's far corridor end is still a little ahead.
+  if (ns > kSamples && samples[kSamples].band && samples[kSamples].a < -p.passed_margin_m)
+    g.passed = true;
+  if (g.passed || best_contact < 0) return g;
   // A line running along the path (wall edge, shelf, a wire ending in the corridor) is a
   // hazard at its near end only while that end is ahead: once the user walks beside it, it
   // would otherwise stay "0 m ahead" as long as it runs alongside. It counts as passed.
@@ -155,6 +160,18 @@ bool AlertStateMachine::update(double stamp_s, bool confirmed, bool observed_haz
     } else if (stamp_s - last_hazard_stamp_ > p.alert_hold_s) {
       active_ = false;
     }
+    // At the wire ("0 m") for longer than contact_hold_s: the user has reached it; the wire,
+    // by then above the field of view, is no longer measured, and a late "passed" (a depth
+    // a little too far) would keep telling "0 m". End, and ask for fresh evidence.
+    if (active_ && reported_.distance_m <= kAtContactM) {
+      if (!std::isfinite(at_contact_stamp_)) at_contact_stamp_ = stamp_s;
+      if (stamp_s - at_contact_stamp_ > p.contact_hold_s) {
+        active_ = false;
+        history_ = 0;
+      }
+    } else {
+      at_contact_stamp_ = std::numeric_limits<double>::quiet_NaN();
+    }
   } else if (confirmed && geo.hazard && confidence >= p.min_alert_confidence &&
              recentHits(p.alert_window) >= p.alert_start_hits &&
              geo.distance_m >= p.min_start_distance_m) {
@@ -162,6 +179,7 @@ bool AlertStateMachine::update(double stamp_s, bool confirmed, bool observed_haz
     // overhead, or too late to be of use; a running alert continues to contact.)
     active_ = true;
     last_hazard_stamp_ = stamp_s;
+    at_contact_stamp_ = std::numeric_limits<double>::quiet_NaN();
     reported_ = geo;
   }
   return active_;

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <bitset>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <deque>
+#include <iterator>
 #include <sstream>
 
 #include "thin_wire_vo/core/common/timing.h"
@@ -143,6 +146,7 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   nonneg("corridor_margin_m", p.corridor_margin_m);
   nonneg("height_margin_m", p.height_margin_m);
   nonneg("alert_hold_s", p.alert_hold_s);
+  nonneg("contact_hold_s", p.contact_hold_s);
   nonneg("isolation_exclude_px", p.isolation_exclude_px);
   positive("track_gate_px", p.track_gate_px);
   positive("ray_angle_sigma_rad", p.ray_angle_sigma_rad);
@@ -150,6 +154,7 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   positive("depth_prior_rel", p.depth_prior_rel);
   nonneg("min_alert_length_m", p.min_alert_length_m);
   nonneg("min_crossing_angle_deg", p.min_crossing_angle_deg);
+  nonneg("min_alert_crossing_angle_deg", p.min_alert_crossing_angle_deg);
   positive("max_ground_disagreement_m", p.max_ground_disagreement_m);
   if (e.tellp() == 0) {
     if (!(p.max_depth_m > p.min_depth_m))
@@ -196,6 +201,14 @@ struct WireStage::Impl {
   Eigen::Vector3d up_cam = Eigen::Vector3d::UnitZ();
   double ground_z = 0.0;
   WireStageStats* stats = nullptr;
+
+  // Debug dump (TWV_WIRE_DUMP=file): per-chain status of this frame.
+  struct ChainDbg {
+    int chain, status, npts, nsamp, nmatch;
+    double rho_med, rel_med;
+  };
+  std::vector<ChainDbg> dbg;
+  FILE* dump = nullptr;
 
   // Scratch (reused).
   std::vector<int> chain_slot;  // chain id -> fragment index this frame
@@ -565,8 +578,40 @@ struct WireStage::Impl {
       }
     }
     stats->candidate_chains = static_cast<int>(chains.size());
+    dbg.clear();
     for (Fragment& f : chains) {
-      if (static_cast<int>(f.samples.size()) >= p.min_fit_points && build(&f, true)) {
+      ChainDbg d{m.points[f.points[0]].chain,
+                 0,
+                 static_cast<int>(f.points.size()),
+                 static_cast<int>(f.samples.size()),
+                 0,
+                 0.0,
+                 0.0};
+      if (dump) {
+        std::vector<double> r, rs;
+        for (int pid : f.points) {
+          const EdgePoint& e = m.points[pid];
+          if (e.matches >= p.min_matches) ++d.nmatch;
+          if (std::isfinite(e.inv_depth) && e.inv_depth > 0 && e.matches >= 1) {
+            r.push_back(e.inv_depth * in->inv_depth_scale);
+            rs.push_back(e.inv_depth_sigma / e.inv_depth);
+          }
+        }
+        d.rho_med = medianOf(r);
+        d.rel_med = medianOf(rs);
+      }
+      const int rs0 = stats->rejected_shape, rg0 = stats->rejected_ground,
+                rv0 = stats->rejected_vertical;
+      const bool enough = static_cast<int>(f.samples.size()) >= p.min_fit_points;
+      const bool ok = enough && build(&f, true);
+      d.status = ok                               ? 0
+                 : !enough                        ? 4
+                 : stats->rejected_ground > rg0   ? 2
+                 : stats->rejected_vertical > rv0 ? 3
+                 : stats->rejected_shape > rs0    ? 1
+                                                  : 5;
+      dbg.push_back(d);
+      if (ok) {
         ++stats->fitted_chains;
         frags->push_back(std::move(f));
       } else if (!f.ground && static_cast<int>(f.points.size()) >= p.min_chain_points) {
@@ -1027,6 +1072,87 @@ struct WireStage::Impl {
     return true;
   }
 
+  // Tracks of one wire (its pieces, seen as separate chains at first, or a tentative
+  // triangulated beside a track) are merged once their curves agree as fragments of one
+  // wire would (same gates): one wire, one id, one extent for the hazard. The keeper is the
+  // track with a running alert, else the confirmed one, else the older.
+  void mergeTracks(double stamp) {
+    const WireParams& p = params;
+    const double cmin = cosDeg(p.merge_max_angle_deg);
+    auto rank = [](const Track& t) {
+      return (t.alert.active() ? 4 : 0) + (t.confirmed_once ? 2 : 0);
+    };
+    bool changed = true;
+    while (changed) {
+      changed = false;
+      for (size_t i = 0; i < tracks.size() && !changed; ++i) {
+        for (size_t j = i + 1; j < tracks.size() && !changed; ++j) {
+          Track& a = tracks[i];
+          Track& b = tracks[j];
+          if (!a.observed_now && !b.observed_now) continue;  // both unchanged since last check
+          if (directionCos(a.curve, b.curve) < cmin) continue;
+          const bool a_long = a.curve.length() >= b.curve.length();
+          const WireCurve& big = a_long ? a.curve : b.curve;
+          const WireCurve& small = a_long ? b.curve : a.curve;
+          if (gateDistance(big, small, p.merge_dist_abs_m, p.merge_dist_rel, p.merge_max_gap_m) >
+              1.0)
+            continue;
+          const bool keep_a = rank(a) != rank(b) ? rank(a) > rank(b) : a.id < b.id;
+          absorb(keep_a ? &a : &b, keep_a ? b : a, stamp);
+          tracks.erase(tracks.begin() + (keep_a ? j : i));
+          changed = true;
+        }
+      }
+    }
+  }
+
+  void absorb(Track* k, const Track& o, double stamp) {
+    // Observations and views, in time order (views of one frame are one view).
+    std::deque<ObsRecord> obs;
+    std::merge(k->obs.begin(), k->obs.end(), o.obs.begin(), o.obs.end(), std::back_inserter(obs),
+               [](const ObsRecord& x, const ObsRecord& y) { return x.stamp < y.stamp; });
+    while (static_cast<int>(obs.size()) > 2 * params.track_max_observations) obs.pop_front();
+    k->obs = std::move(obs);
+    std::deque<RayBundle> views;
+    std::deque<RayBundle>::const_iterator vi = k->views.cbegin(), vj = o.views.cbegin();
+    while (vi != k->views.cend() || vj != o.views.cend()) {
+      const RayBundle* next;
+      if (vj == o.views.cend() || (vi != k->views.cend() && vi->stamp <= vj->stamp))
+        next = &*vi++;
+      else
+        next = &*vj++;
+      if (!views.empty() && views.back().stamp == next->stamp) {
+        RayBundle& v = views.back();
+        v.dirs_odom.insert(v.dirs_odom.end(), next->dirs_odom.begin(), next->dirs_odom.end());
+        v.ridge_odom.insert(v.ridge_odom.end(), next->ridge_odom.begin(), next->ridge_odom.end());
+      } else {
+        views.push_back(*next);
+      }
+    }
+    k->views = std::move(views);
+    k->hits |= o.hits;
+    k->last_seen = std::max(k->last_seen, o.last_seen);
+    k->iso_behind += o.iso_behind;
+    k->iso_same += o.iso_same;
+    k->confirmed_once = k->confirmed_once || o.confirmed_once;
+    k->observed_now = k->observed_now || o.observed_now;
+    k->rel_sigma = std::min(k->rel_sigma, o.rel_sigma);
+    k->frame_points.insert(k->frame_points.end(), o.frame_points.begin(), o.frame_points.end());
+    k->frame_loose.insert(k->frame_loose.end(), o.frame_loose.begin(), o.frame_loose.end());
+    if (!k->alert.active() && o.alert.active()) k->alert = o.alert;
+    // Curve: refit from the joint per-point observations; a triangulated curve is kept and
+    // only extended over the other's extent.
+    const double s0 = k->curve.project(o.curve.pointOdom(o.curve.s_min), nullptr, nullptr);
+    const double s1 = k->curve.project(o.curve.pointOdom(o.curve.s_max), nullptr, nullptr);
+    if (!k->obs.empty()) refitTrack(k, stamp);
+    if (k->triangulated) {
+      k->curve.s_min = std::min(k->curve.s_min, std::min(s0, s1));
+      k->curve.s_max = std::max(k->curve.s_max, std::max(s0, s1));
+    } else if (!k->obs.empty()) {
+      k->curve = k->curve_depth;
+    }
+  }
+
   double visibleFraction(const Track& t) const {
     std::vector<Eigen::Vector3d> s;
     t.curve.sample(16, &s);
@@ -1062,14 +1188,64 @@ struct WireStage::Impl {
                  tracks.end());
   }
 
+  void writeDump(const WireFrameOutput* out) {
+    const Eigen::Isometry3d& T = in->T_odom_cam;
+    std::fprintf(dump, "F %.6f %d %d %.5f %.4f %d %d", in->stamp_s, static_cast<int>(dbg.size()),
+                 static_cast<int>(tracks.size()), in->inv_depth_scale, ground_z,
+                 in->gravity_known ? 1 : 0, in->metric_scale ? 1 : 0);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) std::fprintf(dump, " %.5f", T.matrix()(r, c));
+    std::fprintf(dump, "\n");
+    for (const ChainDbg& d : dbg) {
+      std::fprintf(dump, "C %d %d %d %d %d %.4f %.3f", d.chain, d.status, d.npts, d.nsamp, d.nmatch,
+                   d.rho_med, d.rel_med);
+      if (d.chain < 0 || d.chain >= static_cast<int>(edges->chains.size())) {
+        std::fprintf(dump, "\n");
+        continue;
+      }
+      const EdgeChain& ch = edges->chains[d.chain];
+      for (int k = 0; k < 6; ++k) {
+        const EdgePoint& e = edges->points[ch.first + (k * (ch.num_points - 1)) / 5];
+        std::fprintf(dump, " %.1f %.1f", e.pos_undist_px.x(), e.pos_undist_px.y());
+      }
+      std::fprintf(dump, "\n");
+    }
+    // Long non-candidate chains (2D label misses).
+    for (const EdgeChain& ch : edges->chains) {
+      if (ch.wire_candidate || ch.num_points < 25 || ch.first < 0) continue;
+      const EdgePoint& a = edges->points[ch.first];
+      const EdgePoint& b = edges->points[ch.first + ch.num_points - 1];
+      std::fprintf(dump, "N %d %d %.1f %.1f %.1f %.1f %.1f %.1f\n", ch.id, ch.num_points,
+                   a.pos_undist_px.x(), a.pos_undist_px.y(),
+                   edges->points[ch.first + ch.num_points / 2].pos_undist_px.x(),
+                   edges->points[ch.first + ch.num_points / 2].pos_undist_px.y(),
+                   b.pos_undist_px.x(), b.pos_undist_px.y());
+    }
+    for (const Track& t : tracks) {
+      const Eigen::Vector3d mid = t.curve.pointOdom(0.5 * (t.curve.s_min + t.curve.s_max));
+      const Eigen::Vector3d a = t.curve.pointOdom(t.curve.s_min),
+                            b = t.curve.pointOdom(t.curve.s_max);
+      bool act = false;
+      for (const auto& al : out->alerts) act |= al.id == t.id;
+      int chain0 = t.frame_points.empty() ? -1 : edges->points[t.frame_points[0]].chain;
+      std::fprintf(dump,
+                   "T %u %d %d %d %d %.2f %.3f %.2f %d %.2f %.2f %d %.2f %d %.3f %.3f %.3f %.3f "
+                   "%.3f %.3f %.3f %.3f %.3f %d %d\n",
+                   t.id, t.confirmed ? 1 : 0, t.observed_now ? 1 : 0, t.recentHits(5),
+                   t.triangulated ? 1 : 0, t.isolationScore(), t.curve.length(), t.range_m,
+                   t.geo.hazard ? 1 : 0, t.geo.distance_m, t.geo.height_m, t.geo.level, t.rel_sigma,
+                   act ? 1 : 0, mid.x(), mid.y(), mid.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(),
+                   chain0, t.alert.recentHits(5));
+    }
+  }
+
   double confidence(const Track& t) const {
     const WireParams& p = params;
     const double c_hits = 0.5 + 0.5 * t.recentHits(p.confirm_window) / p.confirm_window;
     const double c_depth =
         std::min(1.0, std::max(0.2, 1.0 - t.rel_sigma / p.max_rel_inv_depth_sigma));
     const double c_iso = std::min(1.0, t.isolationScore() / 0.75);
-    const double c_scale = std::min(1.0, std::max(0.0, in->scale_confidence));
-    return std::min(1.0, std::max(0.0, c_hits * c_depth * c_iso * c_scale));
+    return std::min(1.0, std::max(0.0, c_hits * c_depth * c_iso));
   }
 
   void hazards(double stamp, WireFrameOutput* out) {
@@ -1095,8 +1271,14 @@ struct WireStage::Impl {
       walk.speed_mps = 0.0;
       walk.from_velocity = false;
     }
+    // The scale's confidence scales the reported confidence (distances may be off), but
+    // does not decide whether a wire is told: that it is there and at head or torso height
+    // holds at any plausible scale (heights and the corridor scale with it only by tens of
+    // cm), and a wire not told is the costly error. It is often low for the whole walk.
+    const double c_scale = std::min(1.0, std::max(0.0, in->scale_confidence));
     for (Track& t : tracks) {
-      const double conf = confidence(t);
+      const double evidence = confidence(t);
+      const double conf = evidence * c_scale;
       if (!can_alert || !have_walk) {
         t.alert.clear();
         t.geo = HazardGeometry();
@@ -1104,8 +1286,18 @@ struct WireStage::Impl {
         t.geo = evaluateHazard(t.curve, walk, ground_z, p);
         // Only a wire long enough to span the corridor may start an alert: short fragments
         // (clutter, a piece of a facade line) are not a hazard the user can be told about.
-        const bool alertable = t.confirmed && t.curve.length() >= p.min_alert_length_m;
-        if (t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, conf, p)) {
+        // Nor a line running (almost) along the walking direction: seen from a forward-moving
+        // camera it lies along the epipolar lines, where parallax does not measure depth.
+        const double sin_cross = std::abs(t.curve.directionOdom().cross(walk.forward_odom).z());
+        // Below the camera the background is the ground, which has edges: a wire there must
+        // have shown background behind it (without, it is as likely a line on a surface).
+        const double cam_h = in->T_odom_cam.translation().z() - ground_z;
+        const bool below = t.geo.hazard && t.geo.height_m < cam_h;
+        const bool alertable =
+            t.confirmed && t.curve.length() >= p.min_alert_length_m &&
+            sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0) &&
+            (!below || t.isolationScore() >= p.min_isolation_below_camera);
+        if (t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p)) {
           const HazardGeometry& g = t.alert.reported();
           WireAlertInfo a;
           a.id = t.id;
@@ -1137,8 +1329,12 @@ struct WireStage::Impl {
   }
 };
 
-WireStage::WireStage(const WireParams& params) : impl_(new Impl(params)) {}
-WireStage::~WireStage() = default;
+WireStage::WireStage(const WireParams& params) : impl_(new Impl(params)) {
+  if (const char* f = std::getenv("TWV_WIRE_DUMP")) impl_->dump = std::fopen(f, "w");
+}
+WireStage::~WireStage() {
+  if (impl_->dump) std::fclose(impl_->dump);
+}
 
 void WireStage::reset() {
   impl_->resetTracks();
@@ -1196,6 +1392,7 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
   out->stats.loose_chains = static_cast<int>(loose.size());
   m.associateTentatives(loose, in.stamp_s);
   m.promoteTentatives(in.stamp_s);
+  m.mergeTracks(in.stamp_s);
   m.lifecycle(in.stamp_s);
   m.hazards(in.stamp_s, out);
   m.last_stamp = in.stamp_s;
@@ -1207,6 +1404,7 @@ void WireStage::process(const WireFrameInput& in, const CameraModel& cam, EdgeMa
       edges.points[pid].label = kLabelWire;
     }
   }
+  if (m.dump) m.writeDump(out);
   out->stats.tracks = static_cast<int>(m.tracks.size());
   out->stats.confirmed = static_cast<int>(out->wires.size());
   out->stats.alerts = static_cast<int>(out->alerts.size());

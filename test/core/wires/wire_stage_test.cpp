@@ -46,6 +46,7 @@ struct WalkOptions {
   double x0 = 0.0;
   uint32_t seed = 1;
   double ground_z = 0.0;  // ground estimate handed to the stage (true ground: z = 0)
+  double scale_confidence = 0.9;
 };
 
 // Runs `frames` frames; scene_at(k) gives the scene of frame k and the index of the wire
@@ -72,7 +73,7 @@ std::vector<Frame> walk(int frames, const std::function<Scene(int, std::set<int>
     in.T_odom_cam = T;
     in.gravity_known = o.gravity;
     in.metric_scale = o.metric;
-    in.scale_confidence = 0.9;
+    in.scale_confidence = o.scale_confidence;
     in.ground_z_m = o.ground_z;
     in.camera_height_m = kCamZ;
     in.v_odom_mps = Eigen::Vector3d(o.speed, 0, 0);
@@ -205,6 +206,54 @@ TEST(WireStage, MergesFragmentsOfOneWire) {
   EXPECT_EQ(ids.size(), 1u);
 }
 
+TEST(WireStage, TracksOfOneWireMergeIntoTheOlderId) {
+  // Frames 0..11 only the left end of the wire is seen (a short track); from frame 12 the
+  // whole wire: a longer observation that the short track's gate does not take (most of it
+  // lies beyond the short track's end), so it starts a second track first. The two are one
+  // wire: one track, with the older id, spanning the wire.
+  const auto wire = headWire(6.0);
+  std::vector<Eigen::Vector3d> left;
+  for (const auto& q : wire)
+    if (q.y() < -2.2) left.push_back(q);
+  auto scene_at = [&](int k, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(k < 12 ? left : wire, true, true);
+    return s;
+  };
+  const auto log = walk(30, scene_at);
+  ASSERT_EQ(log[11].out.wires.size(), 1u);
+  const uint32_t first_id = log[11].out.wires[0].id;
+  for (size_t k = 14; k < log.size(); ++k) {
+    const Frame& f = log[k];
+    EXPECT_EQ(f.out.stats.tracks, 1) << "frame " << k;
+    ASSERT_EQ(f.out.wires.size(), 1u) << "frame " << k;
+    EXPECT_EQ(f.out.wires[0].id, first_id) << "frame " << k;
+    EXPECT_GT((f.out.wires[0].points_odom.front() - f.out.wires[0].points_odom.back()).norm(), 6.0)
+        << "frame " << k;
+  }
+}
+
+TEST(WireStage, LowScaleConfidenceScalesTheReportedConfidenceButStillAlerts) {
+  auto scene_at = [&](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(headWire(5.0), true, true);
+    return s;
+  };
+  WalkOptions sure, unsure;
+  unsure.scale_confidence = 0.05;  // below min_alert_confidence
+  const auto a = walk(30, scene_at, sure), b = walk(30, scene_at, unsure);
+  for (int k = 10; k < 30; ++k) {
+    ASSERT_EQ(a[k].out.alerts.size(), 1u) << "frame " << k;
+    ASSERT_EQ(b[k].out.alerts.size(), 1u) << "frame " << k;
+    EXPECT_NEAR(b[k].out.alerts[0].confidence, a[k].out.alerts[0].confidence * 0.05 / 0.9, 1e-5);
+    EXPECT_NEAR(b[k].out.alerts[0].distance_m, a[k].out.alerts[0].distance_m, 1e-6);
+  }
+}
+
 TEST(WireStage, TrackIdSurvivesMissedFramesAndSway) {
   // Wind: the middle of the wire sways 6 cm along x and 3 cm in height, period 0.8 s;
   // frames 12..15 the wire is not detected at all.
@@ -269,6 +318,60 @@ TEST(WireStage, AlertStartsAfterEvidenceHoldsThroughDropoutAndEndsAfterPassing) 
     }
   }
   EXPECT_TRUE(seen_active);
+}
+
+TEST(WireStage, LineAlongTheWalkingDirectionDoesNotAlert) {
+  // A hanging line at head height running 12 deg off the walking direction through the
+  // corridor (seen end-on: its image lies along the epipolar lines of the forward motion),
+  // and, in a second walk, the same line turned to cross the path at 40 deg.
+  auto run = [&](double angle_deg, const WireParams& p) {
+    const double a = angle_deg * M_PI / 180.0;
+    const Eigen::Vector3d c(6.0, 0.0, 1.9), d(std::cos(a), std::sin(a), 0.0);
+    const auto wire = catenary(c - 3.0 * d, c + 3.0 * d, 0.1);
+    auto scene_at = [&](int, std::set<int>* wires) {
+      Scene s;
+      addBackground(&s);
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(wire, true, true);
+      return s;
+    };
+    int alert_frames = 0;
+    for (const Frame& f : walk(60, scene_at, WalkOptions(), p))
+      alert_frames += f.out.alerts.empty() ? 0 : 1;
+    return alert_frames;
+  };
+  WireParams p;
+  ASSERT_GT(p.min_alert_crossing_angle_deg, 12.0);
+  ASSERT_LT(p.min_alert_crossing_angle_deg, 40.0);
+  EXPECT_EQ(run(12.0, p), 0);
+  EXPECT_GT(run(40.0, p), 20);
+  // Without the gate the end-on line would alert (so the gate, not the scene, decides).
+  p.min_alert_crossing_angle_deg = 0.0;
+  EXPECT_GT(run(12.0, p), 20);
+}
+
+TEST(WireStage, WireBelowTheCameraNeedsBackgroundBehindIt) {
+  // Without any background there is no isolation evidence. Above the camera (sky behind)
+  // that is no reason to stay silent; below it (the ground behind) it is.
+  auto run = [&](double z, bool background, const WireParams& p = WireParams()) {
+    auto scene_at = [&](int, std::set<int>* wires) {
+      Scene s;
+      if (background) addBackground(&s);
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(catenary({5.0, -4.0, z}, {5.0, 4.0, z}, 0.05), true, true);
+      return s;
+    };
+    int alert_frames = 0;
+    for (const Frame& f : walk(40, scene_at, WalkOptions(), p))
+      alert_frames += f.out.alerts.empty() ? 0 : 1;
+    return alert_frames;
+  };
+  EXPECT_GT(run(2.0, false), 20);  // head height, nothing behind
+  EXPECT_EQ(run(1.1, false), 0);   // torso height below the camera, nothing behind
+  EXPECT_GT(run(1.1, true), 20);   // the same with the far background behind it
+  WireParams no_gate;
+  no_gate.min_isolation_below_camera = 0.0;
+  EXPECT_GT(run(1.1, false, no_gate), 20);  // the gate, not the scene, silences it
 }
 
 TEST(WireStage, HeightBandsAndCorridorDecideTheAlerts) {

@@ -36,6 +36,8 @@ struct WireParams {
   double same_surface_ratio = 0.15;  // neighbour is on the same surface if |d rho| < ratio rho_wire
   double neighbour_max_rel_sigma = 0.3;  // sigma(rho)/rho of a neighbour that counts as evidence
   double min_isolation_score = 0.5;      // 0..1, (behind+1)/(behind+same+2) a wire must keep
+  double min_isolation_below_camera =
+      0.6;  // 0..1, isolation score an alert needs for a wire below the camera (ground behind)
 
   // --- Fragment merging (same frame).
   double merge_max_angle_deg = 12.0;  // deg, between horizontal directions
@@ -81,11 +83,14 @@ struct WireParams {
   double max_alert_distance_m = 10.0;  // m, crossings farther ahead are not alerted yet
   double min_crossing_angle_deg =
       25.0;  // deg, wire vs walking direction; below: a line along the path, passed once beside it
+  double min_alert_crossing_angle_deg =
+      30.0;  // deg, wire vs walking direction below which no alert starts (depth unobservable)
   double passed_margin_m = 0.1;       // m, a crossing this far behind the camera is passed
   double min_start_distance_m = 0.3;  // m, no new alert for a wire closer than this (passed wires)
   int alert_start_hits = 3;           // hazardous observations in the last alert_window frames
   int alert_window = 5;               // frames
   double alert_hold_s = 0.4;          // s, an alert outlives a loss of hazard geometry this long
+  double contact_hold_s = 0.1;        // s, an alert at 0 m (at the wire) ends after this
   double min_alert_confidence = 0.2;  // 0..1
   double min_alert_length_m =
       1.0;  // m, fitted extent a track needs to start an alert (a path-crossing wire spans it)
@@ -134,6 +139,10 @@ struct WireParams {
       "max sigma(rho)/rho of a neighbour used as evidence");
     v("min_isolation_score", min_isolation_score,
       "0..1, min (behind+1)/(behind+same+2) of a confirmed wire");
+    v("min_isolation_below_camera", min_isolation_below_camera,
+      "0..1, min isolation score for an alert about a wire lower than the camera: seen from above, "
+      "what lies behind it is the textured ground, so a real wire shows background edges behind it "
+      "(above the camera the background may be empty sky, no evidence either way)");
     v("merge_max_angle_deg", merge_max_angle_deg,
       "deg, max angle between fragments merged into one wire");
     v("merge_dist_abs_m", merge_dist_abs_m, "m, fragment merge distance gate (absolute part)");
@@ -188,6 +197,11 @@ struct WireParams {
     v("min_crossing_angle_deg", min_crossing_angle_deg,
       "deg, a wire closer than this to the walking direction runs along the path: it is a "
       "hazard at its near end only while that end is ahead, passed once the user is beside it");
+    v("min_alert_crossing_angle_deg", min_alert_crossing_angle_deg,
+      "deg, a wire closer than this to the walking direction does not start an alert: its image "
+      "runs along the epipolar lines of forward motion, so its depth (and the 3D line itself) is "
+      "not observable; such lines are edges seen end-on (poles, facade edges near the focus of "
+      "expansion)");
     v("passed_margin_m", passed_margin_m,
       "m, a crossing this far behind the camera counts as passed");
     v("min_start_distance_m", min_start_distance_m,
@@ -198,7 +212,12 @@ struct WireParams {
     v("alert_window", alert_window, "frames of the alert start window");
     v("alert_hold_s", alert_hold_s,
       "s, an alert outlives a loss of hazard geometry this long (no flicker)");
-    v("min_alert_confidence", min_alert_confidence, "0..1, minimal confidence of an alert");
+    v("contact_hold_s", contact_hold_s,
+      "s, an alert telling 0 m (the user at the wire) ends after this long: the wire is then "
+      "above the field of view and no longer measured, and telling 0 m on is no help");
+    v("min_alert_confidence", min_alert_confidence,
+      "0..1, minimal evidence confidence of an alert (recent hits x depth sigma x isolation; the "
+      "scale confidence only multiplies the reported confidence)");
     v("min_alert_length_m", min_alert_length_m,
       "m, fitted 3D extent a wire track needs before it may start an alert (a wire crossing the "
       "path spans the corridor; short fragments are clutter)");
