@@ -118,6 +118,7 @@ imu:
   still_accel_norm_tol_mps2: 0.8  # m/s^2, max difference of the mean accel norm from gravity when still
   gravity_mps2: 9.80665  # m/s^2, magnitude of gravity
   gravity_track_s: 30  # s, time constant of the accelerometer correction of the gyro-tracked up direction; odom tilt follows it every frame (0: odom fixed at the initial alignment)
+  gravity_track_aided_s: 10  # s, time constant of that correction while the IMU scale is valid: the linear acceleration (visual acceleration x scale, plus the lever arm) is removed from the specific force first, so a short time constant can cancel the gyro drift (0: never aided)
   init_timeout_s: 3  # s of IMU data without a still period before gravity is initialised while moving
   gyro_bias_sigma_radps: 0.02  # rad/s, prior sigma of the gyro bias when initialised while moving
   gyro_bias_walk_radps_sqrts: 0.0002  # rad/s/sqrt(s), gyro bias random walk of the bias tracker
@@ -151,6 +152,7 @@ ground:
   smoothing_s: 0.5  # s, time constant of the ground-height low-pass filter
   max_jump_rel: 0.05  # relative ground-height change accepted at once; larger ones need confirmation
   reacquire_frames: 5  # frames, consistent estimates needed to accept a ground-height jump
+  min_height_to_range: 0.02  # camera height over the median range of the edge points below which a ground estimate is not used as a scale cue (a body-worn camera sees most edges within ~50 camera heights; a 'ground' just under the camera is a misfit of an unconverged map)
 wires:
   min_matches: 3  # consecutive matched frames an edge point needs for its depth to count
   max_rel_inv_depth_sigma: 0.3  # max sigma(rho)/rho (ratio) of a usable edge point

@@ -110,9 +110,10 @@ bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
   return true;
 }
 
-void ImuFusion::trackUp(const ImuDelta& d) {
+void ImuFusion::trackUp(const ImuDelta& d, bool skip_accel) {
   // Gyro: "up" (fixed in the world) seen from the IMU frame at the end of the interval.
   up_imu_ = (d.dR.transpose() * up_imu_).normalized();
+  if (skip_accel) return;
   if (!(ip_.gravity_track_s > 0.0) || !(d.dt_s > 0.0) || d.accel_saturated > 0) return;
   // Accelerometer: the mean specific force points up on average (walking accelerations
   // average out over strides); a complementary filter with time constant gravity_track_s
@@ -124,6 +125,36 @@ void ImuFusion::trackUp(const ImuDelta& d) {
   const double e = (fn - ip_.gravity_mps2) / 2.0;
   const double k = std::min(1.0, d.dt_s / ip_.gravity_track_s / (1.0 + e * e));
   up_imu_ = (up_imu_ + k * (f / fn - up_imu_)).normalized();
+}
+
+void ImuFusion::aidUp(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu) {
+  if (aid_hist_.size() < 3 || !(d.dt_s > 0.0) || d.accel_saturated > 0) return;
+  const AidFrame& a = aid_hist_[aid_hist_.size() - 3];
+  const AidFrame& b = aid_hist_[aid_hist_.size() - 2];
+  const AidFrame& c = aid_hist_.back();
+  const double s = st_.imu_scale.scale;
+  if (!(s > 0.0) || !std::isfinite(s) || !(b.t > a.t) || !(c.t > b.t)) return;
+  // Metric velocity change of the IMU between the mid-points of the last two frame intervals
+  // (half a frame behind d: the lag is a zero-mean error that the low-pass averages out).
+  const Eigen::Vector3d dv_odom =
+      s * ((c.c_odom_vis - b.c_odom_vis) / (c.t - b.t) - (b.c_odom_vis - a.c_odom_vis) / (b.t - a.t)) +
+      (c.lever_odom_m - b.lever_odom_m) / (c.t - b.t) -
+      (b.lever_odom_m - a.lever_odom_m) / (b.t - a.t);
+  // Mean specific force in the IMU frame at the end of d minus the linear acceleration:
+  // -gravity, i.e. up * |g| (v1 = v0 + g dt + R0 dv).
+  // The scale estimator's accelerometer bias is not subtracted: a horizontal bias and a tilt
+  // of odom explain its equations alike, so the bias estimate absorbs tilt errors, and
+  // subtracting it would hold "up" where it is (a bias b tilts "up" by only b / g).
+  Eigen::Vector3d f = d.dR.transpose() * d.dv / d.dt_s;
+  f -= R_odom_imu.transpose() * dv_odom / d.dt_s;
+  const double fn = f.norm();
+  if (!(fn > 0.5 * ip_.gravity_mps2) || !(fn < 1.5 * ip_.gravity_mps2)) return;
+  // Linear in f with a constant gain (no per-frame normalisation or magnitude weighting): the
+  // visual acceleration's noise is a second difference of position noise, large per frame
+  // (metres per frame^2) but telescoping to nothing over the low-pass, as long as every frame
+  // gets the same weight.
+  const double k = std::min(1.0, d.dt_s / ip_.gravity_track_aided_s);
+  up_imu_ = (up_imu_ + k * (f / ip_.gravity_mps2 - up_imu_)).normalized();
 }
 
 const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis_cam, bool ok,
@@ -194,9 +225,15 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
   bool aligned_now = false;
   if (init_.initialised() && !st_.gravity_known && ok)
     aligned_now = alignGravity(t, T_vis_cam.linear());
+  // With a valid metric scale the accelerometer is corrected for the visual linear
+  // acceleration (aidUp below, after this frame's position is known).
+  const bool aided = ip_.gravity_track_aided_s > 0.0 && st_.imu_scale.valid && ok && prev_ok_ &&
+                     have_interval && d.valid() && d.gyro_saturated == 0;
+  bool tracked_up = false;
   if (st_.gravity_known && attitude_ok_ && !aligned_now) {
     if (have_interval && d.valid() && d.gyro_saturated == 0) {
-      trackUp(d);
+      trackUp(d, aided);
+      tracked_up = true;
     } else if (ok && prev_ok_ && have_prev_) {
       // IMU gap: carry "up" with the visual rotation.
       const Eigen::Matrix3d R_vis = T_vis_cam_prev_.linear().transpose() * T_vis_cam.linear();
@@ -212,12 +249,20 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
   // correction of R_odom_vis does not move the past (the pipeline integrates odom the same way).
   if (ok) {
     const Eigen::Vector3d p = T_vis_cam.translation();
-    if (have_c_ && prev_ok_ && have_prev_)
+    if (have_c_ && prev_ok_ && have_prev_) {
       c_odom_ += st_.R_odom_vis * (p - T_vis_cam_prev_.translation());
-    else
+    } else {
       c_odom_ = st_.R_odom_vis * p;
+      aid_hist_.clear();
+    }
     have_c_ = true;
     st_.camera_odom_vis = c_odom_;
+    const Eigen::Matrix3d R_odom_cam = st_.R_odom_vis * T_vis_cam.linear();
+    aid_hist_.push_back({t, c_odom_, R_odom_cam * T_cam_imu_.translation()});
+    if (aid_hist_.size() > 3) aid_hist_.erase(aid_hist_.begin());
+    if (aided && tracked_up) aidUp(d, R_odom_cam * R_ci);
+  } else {
+    aid_hist_.clear();
   }
   if (st_.gravity_known && ok) {
     const Eigen::Matrix3d R_odom_cam = st_.R_odom_vis * T_vis_cam.linear();
@@ -244,6 +289,13 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     const Eigen::Vector3d cam =
         st_.gravity_known ? c_odom_ : Eigen::Vector3d(R * T_vis_cam.translation());
     for (const auto& p : *points_vis) pts.push_back(cam + R * (p - T_vis_cam.translation()));
+    std::vector<double> range;
+    range.reserve(points_vis->size());
+    for (const auto& p : *points_vis) range.push_back((p - T_vis_cam.translation()).norm());
+    if (!range.empty()) {
+      std::nth_element(range.begin(), range.begin() + range.size() / 2, range.end());
+      st_.median_range_vis = range[range.size() / 2];
+    }
     st_.ground = ground_.update(t, pts, cam, weights, up);
     if (!st_.gravity_known && st_.ground.valid && st_.ground.inliers > 0 &&
         st_.ground.confidence > 0.5)
@@ -266,8 +318,13 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
 void ImuFusion::chooseScale() {
   const ScaleEstimate& is = st_.imu_scale;
   const GroundEstimate& g = st_.ground;
-  st_.scale_from_height =
-      g.valid && g.camera_height_vis > 0.0 ? opt_.camera_height_m / g.camera_height_vis : kNan;
+  // Plausibility: the ground is not a scale cue when it lies implausibly close below the
+  // camera compared with the edges' ranges (e.g. a fresh, unconverged map).
+  const bool plausible = !std::isfinite(st_.median_range_vis) ||
+                         g.camera_height_vis >= gp_.min_height_to_range * st_.median_range_vis;
+  st_.scale_from_height = g.valid && g.camera_height_vis > 0.0 && plausible
+                              ? opt_.camera_height_m / g.camera_height_vis
+                              : kNan;
   const bool have_h = std::isfinite(st_.scale_from_height);
   const double rel_h = opt_.camera_height_sigma_m / std::max(1e-3, opt_.camera_height_m);
   const double conf_h = have_h ? g.confidence * std::min(1.0, 0.03 / std::max(1e-6, rel_h)) : 0.0;
@@ -321,6 +378,7 @@ void ImuFusion::resetVisual() {
   t_last_imu_seen_cam_ = -1e300;
   up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
   have_c_ = false;
+  aid_hist_.clear();
 }
 
 void ImuFusion::rescaleVisual(double factor) {
@@ -332,6 +390,8 @@ void ImuFusion::rescaleVisual(double factor) {
   st_.ground = ground_.current();
   T_vis_cam_prev_.translation() *= factor;
   c_odom_ *= factor;
+  for (AidFrame& a : aid_hist_) a.c_odom_vis *= factor;
+  st_.median_range_vis *= factor;
   st_.camera_odom_vis = c_odom_;
   chooseScale();
 }
@@ -349,6 +409,7 @@ void ImuFusion::reset() {
   t_last_imu_seen_cam_ = -1e300;
   up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
   attitude_ok_ = have_c_ = false;
+  aid_hist_.clear();
 }
 
 void ImuFusion::fill(FrameResult* out) const {

@@ -35,6 +35,9 @@ struct Sim {
   // integrated at the scale of their time).
   double vis_tilt_drift_radps = 0.0;
   double scale_rate_per_s = 0.0;
+  // A gyro bias change (e.g. warming up) added to the samples from gyro_bias_step_t on.
+  Eigen::Vector3d gyro_bias_step_radps = Eigen::Vector3d::Zero();
+  double gyro_bias_step_t = 1e9;
 };
 
 double trueScale(const Sim& s, double t) { return kScale * (1.0 + s.scale_rate_per_s * t); }
@@ -74,6 +77,8 @@ std::vector<Frame> run(const Sim& s, ImuFusion* f) {
   f->setExtrinsic(s.T_cam_imu);
   std::vector<ImuSample> imu;
   if (s.with_imu) imu = simulateImu(s.motion, 0.0, s.duration + 0.2, 200.0, s.noise, s.seed);
+  for (ImuSample& m : imu)
+    if (m.t >= s.gyro_bias_step_t) m.gyro += s.gyro_bias_step_radps;
   std::mt19937 rng(s.seed + 7);
   std::normal_distribution<double> n01(0.0, 1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -216,6 +221,82 @@ TEST(ImuFusion, WalkWithImu) {
   EXPECT_EQ(fr.scale_source, ScaleSource::kImu);
   EXPECT_TRUE(fr.gravity_known && fr.imu_active);
   EXPECT_EQ(fr.imu_samples_dropped, 0);
+}
+
+// A gyro bias change (0.24 deg/s) after the still initialisation that the bias tracker is not
+// allowed to follow: "up" drifts with the gyro. Once the scale is valid, the accelerometer with
+// the visual linear acceleration removed pulls it back within gravity_track_aided_s; the plain
+// correction (30 s, which must not follow walking accelerations) leaves degrees.
+TEST(ImuFusion, AidedGravityCancelsGyroDrift) {
+  Sim s = defaultSim();
+  s.gyro_bias_step_radps = Eigen::Vector3d(0.003, -0.002, 0.002);  // 0.24 deg/s
+  s.gyro_bias_step_t = 3.0;
+  // No accelerometer bias here: a horizontal bias b tilts "up" by b / g whatever the filter.
+  s.noise.accel_bias.setZero();
+  ImuFusionOptions o = options();
+  o.track_bias_visual = false;
+  double worst[2] = {0, 0};
+  for (int aided = 0; aided < 2; ++aided) {
+    ImuParams ip;
+    // Steady lag of a first-order filter behind a constant drift rate: rate x time constant,
+    // 0.0041 rad/s x 2 s = 0.5 deg.
+    ip.gravity_track_aided_s = aided ? 2.0 : 0.0;
+    ImuFusion f(ip, GroundParams(), o);
+    const auto r = run(s, &f);
+    for (const auto& fr : r) {
+      if (fr.t < s.duration - 5.0) continue;
+      // Camera tilt error, as the evaluation measures it.
+      const Eigen::Matrix3d R_odom_cam = fr.st.R_odom_vis * fr.T_w_vis.linear().transpose() *
+                                         fr.T_w_cam.linear();
+      const double e = angleDeg(R_odom_cam.transpose() * Eigen::Vector3d::UnitZ(),
+                                fr.T_w_cam.linear().transpose() * Eigen::Vector3d::UnitZ());
+      worst[aided] = std::max(worst[aided], e);
+    }
+    EXPECT_TRUE(r.back().st.imu_scale.valid);
+  }
+  std::printf("worst camera tilt error over the last 5 s: plain %.2f deg, aided %.2f deg\n",
+              worst[0], worst[1]);
+  // Aided: the 0.5 deg lag plus the effect of the 1 mm VO position noise (0.3 deg without the
+  // bias change); plain: the drift, which its 30 s correction cannot follow.
+  EXPECT_GT(worst[0], 2.0);
+  EXPECT_LT(worst[1], 1.2);
+  EXPECT_LT(worst[1], 0.5 * worst[0]);
+}
+
+// A "ground" just under the camera while the edges lie tens of camera heights away (a fresh,
+// unconverged map) is no scale cue: with it the scale would be 100x off. The same scene with
+// the floor a plausible 1 unit below the camera is one.
+TEST(ImuFusion, ImplausiblyCloseGroundIsNoScaleCue) {
+  for (double h : {0.01, 1.0}) {
+    ImuFusionOptions o = options();
+    o.use_imu = false;
+    ImuFusion f(ImuParams(), GroundParams(), o);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    ImuFusionState st;
+    for (int k = 0; k < 40; ++k) {
+      // Camera frame = VO frame (x right, y down, z forward), level camera, not moving.
+      std::vector<Eigen::Vector3d> pts;
+      for (int i = 0; i < 600; ++i)  // floor h below, 0.5 h .. 6 h ahead
+        pts.emplace_back(h * (-2.0 + 4.0 * u(rng)), h, h * (0.5 + 5.5 * u(rng)));
+      for (int i = 0; i < 900; ++i)  // walls and objects 4 .. 12 units away, above the floor
+        pts.emplace_back(-3.0 + 6.0 * u(rng), -2.0 + 2.0 * u(rng), 4.0 + 8.0 * u(rng));
+      st = f.update(0.1 + k / 30.0, Eigen::Isometry3d::Identity(), true, &pts);
+    }
+    std::printf("floor %.2f below: ground valid %d, camera height %.3f units, median range %.2f, "
+                "scale from height %.3f\n",
+                h, st.ground.valid, st.ground.camera_height_vis, st.median_range_vis,
+                st.scale_from_height);
+    ASSERT_TRUE(st.ground.valid);  // the plane itself is found either way
+    EXPECT_NEAR(st.ground.camera_height_vis, h, 0.05 * h);
+    if (h < 0.1) {
+      EXPECT_FALSE(std::isfinite(st.scale_from_height));
+      EXPECT_NE(st.scale_source, ScaleSource::kCameraHeight);
+    } else {
+      EXPECT_NEAR(st.scale_from_height, kHeight / h, 0.05 * kHeight / h);
+      EXPECT_EQ(st.scale_source, ScaleSource::kCameraHeight);
+    }
+  }
 }
 
 // use_imu but no IMU at all: never blocks, warns, and the camera height gives the scale.

@@ -48,6 +48,7 @@ struct ImuFusionState {
   ScaleEstimate imu_scale;  // accelerometer cue
   GroundEstimate ground;    // ground plane (visual units, in odom)
   double scale_from_height = std::numeric_limits<double>::quiet_NaN();  // m per visual unit
+  double median_range_vis = std::numeric_limits<double>::quiet_NaN();  // of the edge points
   double height_to_imu_ratio =
       std::numeric_limits<double>::quiet_NaN();  // scale_from_height / imu scale
   bool scales_consistent = true;                 // false if both cues exist and disagree
@@ -114,7 +115,13 @@ class ImuFusion {
   bool alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam);
   static Eigen::Matrix3d levelOdom();
   void tiltOdomToUp(const Eigen::Vector3d& up_vis);
-  void trackUp(const ImuDelta& d);
+  // Gyro propagation of "up" over d, then (unless skip_accel) the accelerometer correction
+  // with time constant gravity_track_s that assumes zero mean linear acceleration.
+  void trackUp(const ImuDelta& d, bool skip_accel);
+  // Accelerometer correction of "up" with the linear acceleration removed: the last three
+  // frames of aid_hist_ give the metric velocity change over d (time constant
+  // gravity_track_aided_s). R_odom_imu: IMU orientation at the end of d.
+  void aidUp(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu);
   void chooseScale();
   Eigen::Vector3d gyroBias() const;
 
@@ -145,6 +152,13 @@ class ImuFusion {
   // Camera position in odom (visual units), integrated from the VO increments.
   Eigen::Vector3d c_odom_ = Eigen::Vector3d::Zero();
   bool have_c_ = false;
+  // Last consecutive tracked frames for the aided "up" correction.
+  struct AidFrame {
+    double t;
+    Eigen::Vector3d c_odom_vis;  // camera position, visual units
+    Eigen::Vector3d lever_odom_m;  // IMU minus camera position, m
+  };
+  std::vector<AidFrame> aid_hist_;
 };
 
 }  // namespace twv

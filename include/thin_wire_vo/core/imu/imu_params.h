@@ -30,6 +30,8 @@ struct ImuParams {
   double still_accel_norm_tol_mps2 = 0.8;  // m/s^2, | |mean accel| - gravity | when still
   double gravity_mps2 = 9.80665;           // m/s^2, magnitude of gravity
   double gravity_track_s = 30.0;  // s, accelerometer correction of "up" (0: fixed after init)
+  double gravity_track_aided_s = 10.0;  // s, the same once the metric scale is valid, with the
+                                       // visual linear acceleration removed (0: not aided)
   double init_timeout_s = 3.0;    // s of data without stillness before a moving init
   // Gyro bias tracking (3-state Kalman filter).
   double gyro_bias_sigma_radps = 0.02;  // rad/s, prior sigma of the bias without a still period
@@ -92,6 +94,10 @@ struct ImuParams {
     v("gravity_track_s", gravity_track_s,
       "s, time constant of the accelerometer correction of the gyro-tracked up direction; odom "
       "tilt follows it every frame (0: odom fixed at the initial alignment)");
+    v("gravity_track_aided_s", gravity_track_aided_s,
+      "s, time constant of that correction while the IMU scale is valid: the linear acceleration "
+      "(visual acceleration x scale, plus the lever arm) is removed from the specific force first, "
+      "so a short time constant can cancel the gyro drift (0: never aided)");
     v("init_timeout_s", init_timeout_s,
       "s of IMU data without a still period before gravity is initialised while moving");
     v("gyro_bias_sigma_radps", gyro_bias_sigma_radps,
@@ -147,6 +153,8 @@ struct GroundParams {
   double smoothing_s = 0.5;           // s, time constant of the ground-height filter
   double max_jump_rel = 0.05;         // relative change accepted at once (larger: re-acquire)
   int reacquire_frames = 5;           // consistent frames needed to accept a jump
+  double min_height_to_range = 0.02;  // camera height / median edge range below which the
+                                      // ground is implausible as a scale cue
 
   template <class V>
   void visit(V& v) {
@@ -171,6 +179,10 @@ struct GroundParams {
       "relative ground-height change accepted at once; larger ones need confirmation");
     v("reacquire_frames", reacquire_frames,
       "frames, consistent estimates needed to accept a ground-height jump");
+    v("min_height_to_range", min_height_to_range,
+      "camera height over the median range of the edge points below which a ground estimate is "
+      "not used as a scale cue (a body-worn camera sees most edges within ~50 camera heights; a "
+      "'ground' just under the camera is a misfit of an unconverged map)");
   }
 };
 
