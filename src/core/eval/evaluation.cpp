@@ -208,6 +208,23 @@ EvalReport evaluateRun(const EvalInput& in_const, const EvalParams& params) {
     r.tracked_source = "associated poses / ground-truth frames";
   }
 
+  // Camera height above the ground, where the run reports it.
+  const int c_height = in.have_timing ? in.timing.column("camera_height_m") : -1;
+  if (c_stamp >= 0 && c_height >= 0 && !in.gt.empty()) {
+    const TrajectoryInterpolator gt_at(in.gt);
+    std::vector<double> err;
+    int scored = 0;
+    for (const auto& row : in.timing.rows) {
+      StampedPose g;
+      if (!std::isfinite(row[c_stamp]) || !gt_at.pose(row[c_stamp], &g, tol)) continue;
+      ++scored;
+      if (std::isfinite(row[c_height])) err.push_back(std::abs(row[c_height] - g.p.z()));
+    }
+    r.camera_height_rows = static_cast<int>(err.size());
+    if (scored > 0) r.camera_height_valid_fraction = static_cast<double>(err.size()) / scored;
+    if (!err.empty()) r.camera_height_error_median_m = median(err);
+  }
+
   // Timing.
   if (in.have_timing) {
     for (size_t c = 0; c < in.timing.columns.size(); ++c) {
@@ -264,6 +281,7 @@ std::string reportToJson(const EvalReport& r) {
   j.integer("poses_estimated", t.est_poses).integer("poses_associated", t.associated);
   j.num("ate_sim3_rmse_m", t.ate_sim3_rmse_m).num("ate_sim3_percent", t.ate_sim3_percent);
   j.num("ate_se3_rmse_m", t.ate_se3_rmse_m);
+  j.num("ate_se3_percent", t.ate_se3_percent);
   j.num("scale_error_percent", t.scale_error_percent);
   j.num("rpe_1s_trans_percent", t.rpe_trans_percent).num("rpe_1s_trans_m", t.rpe_trans_m);
   j.num("rpe_1s_rot_deg", t.rpe_rot_deg).integer("rpe_pairs", t.rpe_pairs);
@@ -289,6 +307,9 @@ std::string reportToJson(const EvalReport& r) {
   j.num("level_accuracy", hw ? w.level_accuracy : kNaN);
   j.integer("alert_rows", w.alert_rows).integer("alert_rows_associated", w.associated_rows);
   j.integer("false_alert_frames", w.false_alert_frames);
+  j.num("camera_height_error_median_m", r.camera_height_error_median_m);
+  j.num("camera_height_valid_fraction", r.camera_height_valid_fraction);
+  j.integer("camera_height_rows", r.camera_height_rows);
   j.num("fps_median", r.fps_median);
   j.beginObject("timing_median_ms");
   for (const auto& [name, v] : r.timing_median_ms) j.num(name.c_str(), v);
@@ -346,10 +367,13 @@ std::string reportToTable(const EvalReport& r) {
   row("ate_sim3_rmse_m", fmt(t.ate_sim3_rmse_m, 4));
   row("ate_sim3_percent", fmt(t.ate_sim3_percent, 2), "of path length");
   row("ate_se3_rmse_m", fmt(t.ate_se3_rmse_m, 4));
+  row("ate_se3_percent", fmt(t.ate_se3_percent, 2), "of path length, metric");
   row("scale_error_percent", fmt(t.scale_error_percent, 2), "> 0: estimate too large");
   row("rpe_1s_trans_percent", fmt(t.rpe_trans_percent, 2));
   row("rpe_1s_rot_deg", fmt(t.rpe_rot_deg, 3));
   row("gravity_error_deg", fmt(t.gravity_error_deg, 3), "mean tilt error");
+  row("camera_height_error_median_m", fmt(r.camera_height_error_median_m, 3),
+      ("|est - GT z| on " + fmt(r.camera_height_valid_fraction, 2) + " of the frames").c_str());
   row("fps_median", fmt(r.fps_median, 1));
   if (!r.have_wires) {
     o << "Wires: no wires.yaml in the ground truth (wire metrics null)\n";

@@ -186,6 +186,7 @@ TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajecto
     for (size_t k = 0; k < src.size(); ++k)
       sq.push_back((m.T_gt_est_se3.apply(src[k]) - dst[k]).squaredNorm());
     m.ate_se3_rmse_m = rms(sq);
+    if (path_ok) m.ate_se3_percent = 100.0 * m.ate_se3_rmse_m / m.path_length_m;
   }
 
   // Similarity: only when the GT motion has extent (a still camera gives no scale).

@@ -337,6 +337,33 @@ TEST(EvaluateRun, GravityErrorOnlyWhereTheRunKnowsGravity) {
   EXPECT_TRUE(std::isnan(never.traj.gravity_error_deg));
 }
 
+TEST(EvaluateRun, CameraHeightAgainstGroundTruthZAndMetricAte) {
+  EvalInput in;
+  in.gt = straightWalk(4.0);  // camera 1.4 m above the ground (z = 0)
+  in.est = in.gt;
+  for (auto& p : in.est) p.p.x() *= 0.9;  // 10 % short: metric ATE > 0, Sim(3) none
+  in.have_timing = true;
+  in.timing.columns = {"stamp", "camera_height_m"};
+  // First quarter without a ground estimate, then 1.3 m (0.1 m low), last frame 2.4 m.
+  const size_t n = in.gt.size();
+  for (size_t k = 0; k < n; ++k) {
+    const double h = k < n / 4 ? NAN : (k + 1 == n ? 2.4 : 1.3);
+    in.timing.rows.push_back({in.gt[k].t, h});
+  }
+  const EvalReport r = evaluateRun(in, EvalParams());
+  EXPECT_NEAR(r.camera_height_error_median_m, 0.1, 1e-9);
+  EXPECT_EQ(r.camera_height_rows, static_cast<int>(n - n / 4));
+  EXPECT_NEAR(r.camera_height_valid_fraction, static_cast<double>(n - n / 4) / n, 1e-9);
+  EXPECT_GT(r.traj.ate_se3_percent, 1.0);
+  EXPECT_LT(r.traj.ate_sim3_percent, 1e-6);
+  EXPECT_NE(reportToJson(r).find("\"camera_height_error_median_m\": 0.1"), std::string::npos);
+
+  in.timing.columns = {"stamp", "total_ms"};  // a run that does not report a height
+  const EvalReport none = evaluateRun(in, EvalParams());
+  EXPECT_TRUE(std::isnan(none.camera_height_error_median_m));
+  EXPECT_EQ(none.camera_height_rows, 0);
+}
+
 }  // namespace
 }  // namespace eval
 }  // namespace twv

@@ -48,6 +48,12 @@ struct EvalReport {
   bool have_wires = false;
   WireMetrics wires;
   double fps_median = kNaN;
+  // Camera height above the ground (timing.csv camera_height_m, metric, with the scale in
+  // use) against the ground-truth camera z (flat scenes: the ground is z = 0): the error of
+  // the ground height under the camera that the wire heights are measured from.
+  double camera_height_error_median_m = kNaN;  // median |estimate - truth|, m
+  double camera_height_valid_fraction = kNaN;  // frames with an estimate / frames scored
+  int camera_height_rows = 0;
   std::vector<std::pair<std::string, double>> timing_median_ms;  // per timing.csv column
   std::vector<std::string> notes;                                // caveats found while scoring
 };

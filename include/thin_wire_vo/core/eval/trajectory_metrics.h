@@ -75,6 +75,7 @@ struct TrajectoryMetrics {
   double ate_sim3_rmse_m = kNaN;
   double ate_sim3_percent = kNaN;
   double ate_se3_rmse_m = kNaN;
+  double ate_se3_percent = kNaN;      // of the path length (metric, no scale fit)
   double scale_error_percent = kNaN;  // 100 (1/s - 1): > 0 means the estimate is too large
   int rpe_pairs = 0;
   double rpe_trans_m = kNaN;        // mean |t_err| per delta, m
