@@ -132,7 +132,10 @@ void ImuFusion::aidUp(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu) {
   const AidFrame& a = aid_hist_[aid_hist_.size() - 3];
   const AidFrame& b = aid_hist_[aid_hist_.size() - 2];
   const AidFrame& c = aid_hist_.back();
-  const double s = st_.imu_scale.scale;
+  // The long window's scale: the per-frame noise below telescopes only with a steady gain, and
+  // the short window's scale moves from frame to frame; its lag is a small gain error on a
+  // zero-mean linear acceleration.
+  const double s = st_.imu_scale.scale_long;
   if (!(s > 0.0) || !std::isfinite(s) || !(b.t > a.t) || !(c.t > b.t)) return;
   // Metric velocity change of the IMU between the mid-points of the last two frame intervals
   // (half a frame behind d: the lag is a zero-mean error that the low-pass averages out).

@@ -41,11 +41,24 @@ Eigen::Vector3d ScaleEstimator::gravityOdom() const {
 
 void ScaleEstimator::breakTrajectory() { frames_.clear(); }
 
+void ScaleEstimator::Accum::forget(double lambda) {
+  info *= lambda;
+  eta *= lambda;
+  vv *= lambda;
+  rows *= lambda;
+}
+
+void ScaleEstimator::Accum::rescale(double factor) {
+  // The dependent variable (visual acceleration) scales by factor.
+  eta *= factor;
+  vv *= factor * factor;
+}
+
 void ScaleEstimator::reset() {
   frames_.clear();
-  info_.setZero();
-  eta_.setZero();
-  vv_ = rows_ = acc2_ = acc_n_ = 0.0;
+  long_ = Accum();
+  short_ = Accum();
+  acc2_ = acc_n_ = 0.0;
   acc_sum_.setZero();
   y_.setZero();
   have_solution_ = false;
@@ -56,8 +69,8 @@ void ScaleEstimator::rescaleVisual(double factor) {
   if (!std::isfinite(factor) || factor <= 0.0) return;
   for (auto& f : frames_) f.c *= factor;
   // The dependent variable (visual acceleration) scales by factor, and so does y.
-  eta_ *= factor;
-  vv_ *= factor * factor;
+  long_.rescale(factor);
+  short_.rescale(factor);
   y_ *= factor;
   if (have_solution_) solve();
 }
@@ -181,10 +194,8 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
   if (excited) {
     // Forget only while moving: VO scale drifts with motion, not with time.
     const double lambda = std::exp(-dt_frame / std::max(1e-3, p_.scale_forget_s));
-    info_ *= lambda;
-    eta_ *= lambda;
-    vv_ *= lambda;
-    rows_ *= lambda;
+    long_.forget(lambda);
+    if (twoWindows()) short_.forget(std::exp(-dt_frame / std::max(1e-3, p_.scale_short_forget_s)));
     acc2_ *= lambda;
     acc_sum_ *= lambda;
     acc_n_ *= lambda;
@@ -203,10 +214,13 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
         ++est_.outliers;
       }
     }
-    info_ += w * r.A.transpose() * r.A;
-    eta_ += w * r.A.transpose() * r.vis;
-    vv_ += w * r.vis.squaredNorm();
-    rows_ += 3.0 * w;
+    for (Accum* a : {&long_, &short_}) {
+      if (a == &short_ && !twoWindows()) continue;
+      a->info += w * r.A.transpose() * r.A;
+      a->eta += w * r.A.transpose() * r.vis;
+      a->vv += w * r.vis.squaredNorm();
+      a->rows += 3.0 * w;
+    }
     acc2_ += r.a_lin.squaredNorm();
     acc_sum_ += r.a_lin;
     acc_n_ += 1.0;
@@ -223,42 +237,112 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
 // inertial side is accurate. Rows all carry the metric noise scale_meas_sigma_mps2, i.e.
 // (scale_meas_sigma/s) in visual units; the priors on ba and tilt become priors on ba/s and
 // tilt/s of width sigma/s, so s cancels from the normal equations.
-void ScaleEstimator::solve() {
+ScaleEstimator::Solution ScaleEstimator::solveWindow(const Accum& a) const {
+  Solution out;
   const double s2 = p_.scale_meas_sigma_mps2 * p_.scale_meas_sigma_mps2;
-  Mat H = info_ / s2;
+  Mat H = a.info / s2;
   H(0, 0) += 1e-12;  // keeps H invertible before any excitation; negligible afterwards
   const double ib = 1.0 / (p_.accel_bias_sigma_mps2 * p_.accel_bias_sigma_mps2);
-  for (int a = 1; a <= 3; ++a) H(a, a) += ib;
+  for (int q = 1; q <= 3; ++q) H(q, q) += ib;
   const double sig_t = p_.gravity_tilt_sigma_deg * M_PI / 180.0;
   const double it = p_.scale_refine_gravity ? 1.0 / (sig_t * sig_t) : 1e12;
   H(4, 4) += it;
   H(5, 5) += it;
   const Eigen::LDLT<Mat> ldlt(H);
-  if (ldlt.info() != Eigen::Success) return;
-  const Vec y = ldlt.solve(eta_ / s2);
-  if (!y.allFinite()) return;
-  y_ = y;
-  have_solution_ = true;
-
-  const double inv_s = y_(0);
-  est_.scale = inv_s > 0.0 ? 1.0 / inv_s : std::numeric_limits<double>::infinity();
-  const bool positive = inv_s > 0.0 && std::isfinite(est_.scale);
-  if (positive) {
-    est_.accel_bias = y_.segment<3>(1) * est_.scale;
-    est_.gravity_tilt_rad = y_.tail<2>() * est_.scale;
-  }
+  if (ldlt.info() != Eigen::Success) return out;
+  const Vec y = ldlt.solve(a.eta / s2);
+  if (!y.allFinite()) return out;
+  out.ok = true;
+  out.y = y;
+  const double inv_s = y(0);
+  out.scale = inv_s > 0.0 ? 1.0 / inv_s : std::numeric_limits<double>::infinity();
+  out.positive = inv_s > 0.0 && std::isfinite(out.scale);
   // Residuals, visual units^2 -> m^2/s^4.
-  const double chi2_vis = std::max(0.0, vv_ - 2.0 * y_.dot(eta_) + y_.dot(info_ * y_));
-  const double res2 = positive && rows_ > 0.0 ? chi2_vis * est_.scale * est_.scale / rows_ : 0.0;
-  est_.residual_rms_mps2 = std::sqrt(res2);
-  const double dof_ratio = rows_ > kN ? rows_ / (rows_ - kN) : 1.0;
+  const double chi2_vis = std::max(0.0, a.vv - 2.0 * y.dot(a.eta) + y.dot(a.info * y));
+  const double res2 = out.positive && a.rows > 0.0 ? chi2_vis * out.scale * out.scale / a.rows : 0.0;
+  out.residual_rms = std::sqrt(res2);
+  const double dof_ratio = a.rows > kN ? a.rows / (a.rows - kN) : 1.0;
   const double chi2_red = res2 * dof_ratio / s2;
   // Triplets of the different spans share their newest frame: count them as one.
   const double inflation = std::max(1.0, chi2_red) * static_cast<double>(spans_.size());
   // Information of y in visual units is s^2 H; var(s) = s^4 var(1/s) = s^2 (H^-1)_00.
   const Mat cov = ldlt.solve(Mat::Identity());
-  est_.rel_sigma = positive ? std::sqrt(std::max(0.0, cov(0, 0) * inflation))
-                            : std::numeric_limits<double>::infinity();
+  out.rel_sigma = out.positive ? std::sqrt(std::max(0.0, cov(0, 0) * inflation))
+                               : std::numeric_limits<double>::infinity();
+  return out;
+}
+
+ScaleEstimator::Solution ScaleEstimator::solveScaleOnly(const Accum& a, const Vec& u) const {
+  // vis = (1/s) (b + M ba + G tilt) with ba, tilt given: the regressor is A u.
+  Solution out;
+  const double s2 = p_.scale_meas_sigma_mps2 * p_.scale_meas_sigma_mps2;
+  const double uu = u.dot(a.info * u), ue = u.dot(a.eta);
+  if (!(uu > 0.0) || !std::isfinite(ue)) return out;
+  const double inv_s = ue / uu;
+  out.ok = true;
+  out.y = inv_s * u;
+  out.scale = inv_s > 0.0 ? 1.0 / inv_s : std::numeric_limits<double>::infinity();
+  out.positive = inv_s > 0.0 && std::isfinite(out.scale);
+  const double chi2_vis = std::max(0.0, a.vv - inv_s * ue);
+  const double res2 = out.positive && a.rows > 0.0 ? chi2_vis * out.scale * out.scale / a.rows : 0.0;
+  out.residual_rms = std::sqrt(res2);
+  const double dof_ratio = a.rows > 1.0 ? a.rows / (a.rows - 1.0) : 1.0;
+  const double chi2_red = res2 * dof_ratio / s2;
+  const double inflation = std::max(1.0, chi2_red) * static_cast<double>(spans_.size());
+  out.rel_sigma = out.positive ? std::sqrt(s2 / uu * inflation)
+                               : std::numeric_limits<double>::infinity();
+  return out;
+}
+
+void ScaleEstimator::solve() {
+  const Solution L = solveWindow(long_);
+  if (!L.ok) return;
+  // The short window estimates the scale only, with the accelerometer bias and the gravity
+  // tilt of the long one: those are constant (or slow), only the VO's scale drifts.
+  Solution S;
+  if (twoWindows() && L.positive) {
+    Vec u = L.y * L.scale;  // [1, ba, tilt]
+    u(0) = 1.0;
+    S = solveScaleOnly(short_, u);
+  }
+  double w = 0.0, z = 0.0;
+  double rel_var = L.rel_sigma * L.rel_sigma;
+  double residual = L.residual_rms;
+  if (L.positive && S.positive && std::isfinite(S.rel_sigma) && std::isfinite(L.rel_sigma)) {
+    // Absolute variances of the two windows and of their difference (nested exponential
+    // windows over the same data: cov(s, l) = 2 v_s v_l / (v_s + v_l) of the information-form
+    // variances, var(s) = v_s / 2, var(l) = v_l / 2).
+    const double vs = std::pow(S.rel_sigma * S.scale, 2), vl = std::pow(L.rel_sigma * L.scale, 2);
+    const double vd = std::max(0.5 * (vs + vl) - 2.0 * vs * vl / std::max(1e-300, vs + vl),
+                               1e-4 * vs);
+    const double d = S.scale - L.scale;
+    z = std::abs(d) / std::sqrt(vd);
+    w = std::min(1.0, std::max(0.0, z - p_.scale_switch_sigmas));
+    if (w > 0.0) {
+      const double s = L.scale + w * d;
+      rel_var = ((1.0 - w) * vl + w * vs + w * (1.0 - w) * d * d) / (s * s);
+      residual = (1.0 - w) * L.residual_rms + w * S.residual_rms;
+    }
+  }
+  have_solution_ = true;
+  est_.scale_long = L.scale;
+  est_.scale_short = S.positive ? S.scale : est_.scale_long;
+  est_.short_weight = w;
+  est_.switch_z = z;
+
+  // The blend of the scales (not of 1/s) is reported, bias and tilt are the long window's.
+  const bool positive = L.positive;
+  if (positive) {
+    est_.scale = L.scale + w * (est_.scale_short - L.scale);
+    est_.accel_bias = L.y.segment<3>(1) * L.scale;
+    est_.gravity_tilt_rad = L.y.tail<2>() * L.scale;
+    y_ = L.y * (L.scale / est_.scale);
+  } else {
+    est_.scale = std::numeric_limits<double>::infinity();
+    y_ = L.y;
+  }
+  est_.residual_rms_mps2 = residual;
+  est_.rel_sigma = positive ? std::sqrt(rel_var) : std::numeric_limits<double>::infinity();
   est_.sigma = est_.rel_sigma * est_.scale;
   est_.excitation_mps2 =
       acc_n_ > 0.0 ? std::sqrt(std::max(0.0, acc2_ / acc_n_ - (acc_sum_ / acc_n_).squaredNorm()))

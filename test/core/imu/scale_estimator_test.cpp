@@ -52,6 +52,104 @@ TEST(ScaleEstimator, RecoversKnownScaleWhileWalking) {
   }
 }
 
+// Two windows on a constant scale: the short window almost never takes over, and the estimate
+// and its sigma are those of the long window alone.
+TEST(ScaleEstimator, ShortWindowIdleOnConstantScale) {
+  ImuParams p;
+  ImuParams long_only = p;
+  long_only.scale_short_forget_s = 0.0;
+  ScaleSimConfig c = defaultScaleSim();
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    c.seed = seed;
+    const auto r = runScaleSim(c, p);
+    const auto rl = runScaleSim(c, long_only);
+    int used = 0, n = 0;
+    for (size_t k = 0; k < r.size(); ++k) {
+      if (r[k].t < 5.0) continue;
+      ++n;
+      used += r[k].est.short_weight > 0.0;
+      EXPECT_EQ(rl[k].est.short_weight, 0.0);
+    }
+    const ScaleEstimate& e = r.back().est;
+    const ScaleEstimate& el = rl.back().est;
+    std::printf("seed %u: short window used in %d of %d frames; final sigma %.2f %% vs %.2f %%\n",
+                seed, used, n, 100 * e.rel_sigma, 100 * el.rel_sigma);
+    EXPECT_LT(used, n / 10) << "seed " << seed;
+    EXPECT_LT(e.rel_sigma, 1.1 * el.rel_sigma);
+    EXPECT_LT(relErr(e.scale, c.true_scale), 0.01);
+  }
+}
+
+// The VO's scale jumps by +25 % at 12 s (e.g. a map re-anchoring): the long window alone needs
+// about its forgetting time x ln(25 % / 3 %) ~ 17 s to be within 3 %; with the short one the
+// estimate is within 5 % 6 s after the jump (once the windows agree within ~2 sigma of their
+// difference the long one takes over again, still lagging by up to ~3-4 %).
+TEST(ScaleEstimator, FollowsScaleStep) {
+  ImuParams p;
+  ImuParams long_only = p;
+  long_only.scale_short_forget_s = 0.0;
+  ScaleSimConfig c = defaultScaleSim();
+  c.scale_of_t = [](double t) { return t < 12.0 ? 2.7 : 2.7 * 1.25; };
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    c.seed = seed;
+    const auto r = runScaleSim(c, p);
+    const auto rl = runScaleSim(c, long_only);
+    double worst = 0.0, worst9 = 0.0, worst_long = 0.0;
+    int beyond_3sigma = 0, beyond_3sigma_long = 0;
+    for (size_t k = 0; k < r.size(); ++k) {
+      const double t = r[k].t, truth = c.scale_of_t(t);
+      if (t >= 5.0 && t < 12.0) {
+        EXPECT_LT(relErr(r[k].est.scale, truth), 0.03) << t;
+      }
+      if (t >= 12.0) {
+        beyond_3sigma += std::abs(r[k].est.scale - truth) > 3.0 * r[k].est.sigma;
+        beyond_3sigma_long += std::abs(rl[k].est.scale - truth) > 3.0 * rl[k].est.sigma;
+      }
+      if (t < 18.0) continue;
+      worst = std::max(worst, relErr(r[k].est.scale, truth));
+      if (t >= 21.0) worst9 = std::max(worst9, relErr(r[k].est.scale, truth));
+      worst_long = std::max(worst_long, relErr(rl[k].est.scale, truth));
+    }
+    std::printf("seed %u: worst error 6 s after the step %.2f %% (long window only %.2f %%), "
+                "9 s after %.2f %%, frames beyond 3 sigma %d (long only %d)\n",
+                seed, 100 * worst, 100 * worst_long, 100 * worst9, beyond_3sigma,
+                beyond_3sigma_long);
+    EXPECT_LT(worst, 0.05) << "seed " << seed;
+    EXPECT_LT(worst, 0.6 * worst_long) << "seed " << seed;
+    EXPECT_GT(worst_long, 0.05) << "seed " << seed;
+    // The sigma of a window does not include its lag: right after the step neither window's
+    // sigma covers the error, but the short one's lag is over sooner.
+    EXPECT_LT(beyond_3sigma, beyond_3sigma_long / 2) << "seed " << seed;
+    EXPECT_TRUE(r.back().est.valid);
+  }
+}
+
+// The VO's scale grows 3 %/s (x1.8 over 20 s), as a monocular VO's does: the long window lags
+// by about rate x forgetting time, the short one by rate x its shorter time.
+TEST(ScaleEstimator, FollowsScaleRamp) {
+  ImuParams p;
+  ImuParams long_only = p;
+  long_only.scale_short_forget_s = 0.0;
+  ScaleSimConfig c = defaultScaleSim();
+  c.scale_of_t = [](double t) { return 2.7 * std::exp(0.03 * t); };
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    c.seed = seed;
+    const auto r = runScaleSim(c, p);
+    const auto rl = runScaleSim(c, long_only);
+    double worst = 0.0, worst_long = 0.0;
+    for (size_t k = 0; k < r.size(); ++k) {
+      if (r[k].t < 8.0) continue;
+      const double truth = c.scale_of_t(r[k].t);
+      worst = std::max(worst, relErr(r[k].est.scale, truth));
+      worst_long = std::max(worst_long, relErr(rl[k].est.scale, truth));
+    }
+    std::printf("seed %u: ramp, worst error after 8 s %.2f %% (long window only %.2f %%)\n", seed,
+                100 * worst, 100 * worst_long);
+    EXPECT_LT(worst, 0.6 * worst_long) << "seed " << seed;
+    EXPECT_LT(worst, 0.12) << "seed " << seed;
+  }
+}
+
 TEST(ScaleEstimator, StrongerGaitConvergesFaster) {
   ImuParams p;
   ScaleSimConfig c = defaultScaleSim();

@@ -20,6 +20,9 @@ struct ScaleSimConfig {
   double fps = 30.0;
   double imu_rate_hz = 200.0;
   double true_scale = 2.7;  // m per visual unit
+  // Optional drifting VO scale (m per visual unit at t; overrides true_scale): the visual
+  // trajectory stays continuous, its increments are divided by the scale of their time.
+  std::function<double(double)> scale_of_t;
   ImuNoise noise;
   double vis_pos_sigma_m = 0.001;     // m, white noise of the visual position (before scaling)
   double vis_rot_sigma_deg = 0.1;     // deg, white noise of the visual orientation
@@ -74,6 +77,7 @@ inline std::vector<ScaleSimPoint> runScaleSim(const ScaleSimConfig& c, const Imu
   std::vector<ScaleSimPoint> out;
   size_t next = 0;
   double t_prev = -1.0;
+  Eigen::Vector3d c_clean = Eigen::Vector3d::Zero(), p_prev = Eigen::Vector3d::Zero();
   const double rs = c.vis_rot_sigma_deg * M_PI / 180.0;
   for (int k = 0;; ++k) {
     const double t = 0.05 + k / c.fps;
@@ -84,7 +88,16 @@ inline std::vector<ScaleSimPoint> runScaleSim(const ScaleSimConfig& c, const Imu
     const Eigen::Matrix3d R_w_cam = P.R_w_imu * R_imu_cam;
     const Eigen::Vector3d p_w_cam = P.p_w_imu + P.R_w_imu * p_imu_cam;
     const Eigen::Vector3d noise_p(n01(rng), n01(rng), n01(rng));
-    const Eigen::Vector3d c_vis = (R_odom_w * p_w_cam + c.vis_pos_sigma_m * noise_p) / c.true_scale;
+    Eigen::Vector3d c_vis;
+    if (c.scale_of_t) {
+      const Eigen::Vector3d p_odom = R_odom_w * p_w_cam;
+      const double s = c.scale_of_t(t);
+      c_clean = k == 0 ? Eigen::Vector3d(p_odom / s) : Eigen::Vector3d(c_clean + (p_odom - p_prev) / s);
+      p_prev = p_odom;
+      c_vis = c_clean + c.vis_pos_sigma_m * noise_p / s;
+    } else {
+      c_vis = (R_odom_w * p_w_cam + c.vis_pos_sigma_m * noise_p) / c.true_scale;
+    }
     const Eigen::Matrix3d R_odom_cam =
         R_odom_w * R_w_cam * expSO3(rs * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)));
     ImuDelta d;

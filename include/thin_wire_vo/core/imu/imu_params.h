@@ -45,6 +45,8 @@ struct ImuParams {
   double scale_span_max_s = 0.6;           // s, longest span of a triplet
   int scale_span_count = 3;                // spans, geometrically spaced in [min, max]
   double scale_forget_s = 8.0;             // s of excited motion, forgetting time constant
+  double scale_short_forget_s = 3.0;  // s, the same for the short window (0: long window only)
+  double scale_switch_sigmas = 2.0;   // disagreement (sigmas) at which the short window takes over
   double scale_meas_sigma_mps2 = 0.15;     // m/s^2, assumed noise of one triplet equation
   double scale_min_excitation_mps2 = 0.3;  // m/s^2, rms linear acceleration for full confidence
   double scale_target_rel_sigma = 0.03;    // relative sigma of the scale counted as converged
@@ -121,6 +123,12 @@ struct ImuParams {
       "number of spans, geometrically spaced between min and max");
     v("scale_forget_s", scale_forget_s,
       "s of excited motion, time constant of the scale estimator's forgetting");
+    v("scale_short_forget_s", scale_short_forget_s,
+      "s of excited motion, forgetting time constant of the second, short window that follows a "
+      "drifting VO scale; it is used only where it disagrees with the long window (0: long only)");
+    v("scale_switch_sigmas", scale_switch_sigmas,
+      "sigmas of the difference of the two windows' scales beyond which the short window takes "
+      "over (linearly over the next sigma)");
     v("scale_meas_sigma_mps2", scale_meas_sigma_mps2,
       "m/s^2, assumed noise of one triplet equation");
     v("scale_min_excitation_mps2", scale_min_excitation_mps2,

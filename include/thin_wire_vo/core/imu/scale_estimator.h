@@ -18,6 +18,18 @@
 // when the user stands still), Huber-weighted against the current estimate, and regularised
 // by priors on bias and tilt. Triplets whose IMU data is invalid (gap) or saturated are
 // skipped. sigma comes from the information matrix scaled by the observed residuals.
+//
+// Two windows: the same equations are accumulated twice, with a long (scale_forget_s) and a
+// short (scale_short_forget_s) forgetting time. A monocular VO's scale drifts, which the long
+// window follows with a lag of about drift rate x forgetting time; on a constant scale it is
+// the more precise one. The long estimate is reported unless the two disagree beyond what
+// their noise explains: z = |s_short - s_long| / sd(s_short - s_long), with the variance of the
+// difference of two nested exponential windows over the same data,
+//   var(d) = (v_s + v_l)/2 - 2 v_s v_l / (v_s + v_l)   (v: the reported variances),
+// and the short estimate takes over linearly between z = scale_switch_sigmas and that + 1.
+// Accelerometer bias and gravity tilt are constant or slow: they always come from the long
+// window, and the short one solves for the scale alone given them.
+// The reported sigma is the mixture's: (1-w) v_l + w v_s + w (1-w) d^2.
 #pragma once
 
 #include <Eigen/Core>
@@ -46,6 +58,11 @@ struct ScaleEstimate {
   long triplets = 0;            // accepted triplets
   long skipped = 0;             // triplets skipped (invalid or saturated IMU data)
   long outliers = 0;            // triplets down-weighted by the Huber weight
+  // Two windows (see above): their scales, and the weight of the short one in the estimate.
+  double scale_long = 1.0;
+  double scale_short = 1.0;
+  double short_weight = 0.0;  // 0: long window, 1: short window
+  double switch_z = 0.0;      // disagreement of the windows in sigmas of their difference
 };
 
 class ScaleEstimator {
@@ -92,9 +109,32 @@ class ScaleEstimator {
     bool delta_ok = false;  // valid, not saturated, consistent with the frame interval
   };
 
+  // Forgotten, Huber-weighted sums over the equations vis = A y (see solve()).
+  struct Accum {
+    Mat info = Mat::Zero();  // sum of A^T A
+    Vec eta = Vec::Zero();   // sum of A^T vis
+    double vv = 0.0;         // sum of |vis|^2
+    double rows = 0.0;       // number of equations
+    void forget(double lambda);
+    void rescale(double factor);
+  };
+  // Solution of one window.
+  struct Solution {
+    bool ok = false;        // the normal equations were solved
+    bool positive = false;  // and 1/s > 0
+    Vec y = Vec::Zero();
+    double scale = std::numeric_limits<double>::infinity();
+    double rel_sigma = std::numeric_limits<double>::infinity();
+    double residual_rms = 0.0;  // m/s^2
+  };
+
   int findFrame(double t_target, int before) const;
   bool deltaBetween(int a, int b, ImuDelta* d) const;
+  Solution solveWindow(const Accum& a) const;
+  // Scale alone with bias and tilt fixed: u = [1, ba (m/s^2), tilt (rad)].
+  Solution solveScaleOnly(const Accum& a, const Vec& u) const;
   void solve();
+  bool twoWindows() const { return p_.scale_short_forget_s > 0.0; }
 
   ImuParams p_;
   std::vector<double> spans_;
@@ -103,15 +143,11 @@ class ScaleEstimator {
   Eigen::Vector3d t_cam_imu_ = Eigen::Vector3d::Zero();
   std::deque<Frame> frames_;
 
-  // Forgotten, Huber-weighted sums over the equations vis = A y (see solve()).
-  Mat info_ = Mat::Zero();  // sum of A^T A
-  Vec eta_ = Vec::Zero();   // sum of A^T vis
-  double vv_ = 0.0;         // sum of |vis|^2
-  double rows_ = 0.0;       // number of equations
+  Accum long_, short_;      // long and short forgetting windows
   double acc2_ = 0.0;       // forgotten sum of |linear acceleration|^2 per triplet
   Eigen::Vector3d acc_sum_ = Eigen::Vector3d::Zero();  // forgotten sum of linear accelerations
   double acc_n_ = 0.0;                                 // forgotten number of triplets
-  Vec y_ = Vec::Zero();                                // [1/s, ba/s, tilt/s]
+  Vec y_ = Vec::Zero();  // [1/s, ba/s, tilt/s] of the estimate (blend of the windows)
   bool have_solution_ = false;
   ScaleEstimate est_;
 };
