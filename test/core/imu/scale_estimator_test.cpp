@@ -56,6 +56,7 @@ TEST(ScaleEstimator, RecoversKnownScaleWhileWalking) {
 // and its sigma are those of the long window alone.
 TEST(ScaleEstimator, ShortWindowIdleOnConstantScale) {
   ImuParams p;
+  p.scale_short_forget_s = 3.0;  // the two-window estimator (off by default, see imu_params.h)
   ImuParams long_only = p;
   long_only.scale_short_forget_s = 0.0;
   ScaleSimConfig c = defaultScaleSim();
@@ -86,6 +87,7 @@ TEST(ScaleEstimator, ShortWindowIdleOnConstantScale) {
 // difference the long one takes over again, still lagging by up to ~3-4 %).
 TEST(ScaleEstimator, FollowsScaleStep) {
   ImuParams p;
+  p.scale_short_forget_s = 3.0;  // the two-window estimator (off by default, see imu_params.h)
   ImuParams long_only = p;
   long_only.scale_short_forget_s = 0.0;
   ScaleSimConfig c = defaultScaleSim();
@@ -128,6 +130,7 @@ TEST(ScaleEstimator, FollowsScaleStep) {
 // by about rate x forgetting time, the short one by rate x its shorter time.
 TEST(ScaleEstimator, FollowsScaleRamp) {
   ImuParams p;
+  p.scale_short_forget_s = 3.0;  // the two-window estimator (off by default, see imu_params.h)
   ImuParams long_only = p;
   long_only.scale_short_forget_s = 0.0;
   ScaleSimConfig c = defaultScaleSim();

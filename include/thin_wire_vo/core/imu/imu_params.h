@@ -45,7 +45,12 @@ struct ImuParams {
   double scale_span_max_s = 0.6;           // s, longest span of a triplet
   int scale_span_count = 3;                // spans, geometrically spaced in [min, max]
   double scale_forget_s = 8.0;             // s of excited motion, forgetting time constant
-  double scale_short_forget_s = 3.0;  // s, the same for the short window (0: long window only)
+  // s, the same for the short window (0: long window only). Off by default: at 3 s the
+  // suite's |scale error| falls 16.1 -> 13.4 % (metric ATE 5.8 -> 5.0 %), but the scale then
+  // moves more from frame to frame and the wire alerts get worse (hazard wires alerted
+  // 12 -> 9 of 16, false-alert events 11 -> 19): the wire stage's multi-frame evidence is
+  // kept in metres and does not follow a changing scale yet.
+  double scale_short_forget_s = 0.0;
   double scale_switch_sigmas = 2.0;   // disagreement (sigmas) at which the short window takes over
   double scale_meas_sigma_mps2 = 0.15;     // m/s^2, assumed noise of one triplet equation
   double scale_min_excitation_mps2 = 0.3;  // m/s^2, rms linear acceleration for full confidence
