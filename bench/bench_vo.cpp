@@ -77,7 +77,8 @@ long rssKb() {
 
 void BM_VoFrame(benchmark::State& state) {
   cv::setNumThreads(0);
-  const Sequence& seq = sequence(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const Sequence& seq =
+      sequence(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   twv::PipelineParams params;
   params.general.use_imu = false;
   twv::Pipeline pipe(params);

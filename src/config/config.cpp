@@ -9,10 +9,11 @@ namespace twv {
 namespace {
 
 // Flattens a YAML map into "group/key" -> scalar node.
-void flatten(const YAML::Node& n, const std::string& prefix, std::map<std::string, YAML::Node>* out) {
+void flatten(const YAML::Node& n, const std::string& prefix,
+             std::map<std::string, YAML::Node>* out) {
   for (const auto& kv : n) {
-    const std::string key = prefix.empty() ? kv.first.as<std::string>()
-                                           : prefix + "/" + kv.first.as<std::string>();
+    const std::string key =
+        prefix.empty() ? kv.first.as<std::string>() : prefix + "/" + kv.first.as<std::string>();
     if (kv.second.IsMap())
       flatten(kv.second, key, out);
     else
@@ -31,7 +32,8 @@ struct Loader {
     try {
       field = it->second.as<T>();
     } catch (const std::exception&) {
-      if (ok && error) *error = std::string("parameter '") + name + "' has a value of the wrong type";
+      if (ok && error)
+        *error = std::string("parameter '") + name + "' has a value of the wrong type";
       ok = false;
     }
     values->erase(it);
@@ -41,7 +43,9 @@ struct Loader {
 struct Namer {
   std::vector<std::string>* names;
   template <class T>
-  void operator()(const char* name, T&, const char*) { names->push_back(name); }
+  void operator()(const char* name, T&, const char*) {
+    names->push_back(name);
+  }
 };
 
 // A double as YAML 1.1 readers (PyYAML, hence rosparam) take it as a float: they need a

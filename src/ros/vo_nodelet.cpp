@@ -376,8 +376,7 @@ void VoNodelet::onImu(const sensor_msgs::ImuConstPtr& msg) {
   }
   if (!imu_pending_.empty()) {
     NODELET_INFO("IMU -> camera rotation from %s", imu_rot_source_.c_str());
-    for (const auto& m : imu_pending_)
-      pipeline_->addImu(twv::imuFromMsg(*m));
+    for (const auto& m : imu_pending_) pipeline_->addImu(twv::imuFromMsg(*m));
     imu_pending_.clear();
   }
   pipeline_->addImu(twv::imuFromMsg(*msg));

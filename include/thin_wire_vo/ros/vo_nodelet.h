@@ -36,13 +36,13 @@ struct RosOptions {
   std::string base_frame;  // empty = the image's frame_id (camera optical frame)
   std::string odom_frame = "odom";
   bool publish_tf = true;
-  int path_max_length = 2000;      // poses kept in ~path
-  double imu_tf_timeout_s = 1.0;   // s (wall), wait this long for tf imu->camera, then imu/T_cam_imu
-  int image_queue_size = 1;   // 1: frames are dropped (and counted) under CPU starvation
-  int imu_queue_size = 400;   // 2 s at 200 Hz: IMU samples must not be lost
-  int mono16_shift = -1;      // bits; -1 = automatic (see ImageToMono8)
-  double error_hold_s = 5.0;  // s (wall), diagnostics stay ERROR this long after bad input
-  double imu_stale_s = 1.0;   // s (wall), no IMU for this long -> diagnostics WARN
+  int path_max_length = 2000;     // poses kept in ~path
+  double imu_tf_timeout_s = 1.0;  // s (wall), wait this long for tf imu->camera, then imu/T_cam_imu
+  int image_queue_size = 1;       // 1: frames are dropped (and counted) under CPU starvation
+  int imu_queue_size = 400;       // 2 s at 200 Hz: IMU samples must not be lost
+  int mono16_shift = -1;          // bits; -1 = automatic (see ImageToMono8)
+  double error_hold_s = 5.0;      // s (wall), diagnostics stay ERROR this long after bad input
+  double imu_stale_s = 1.0;       // s (wall), no IMU for this long -> diagnostics WARN
 };
 
 class VoNodelet : public nodelet::Nodelet {

@@ -5,9 +5,9 @@
 namespace twv {
 
 bool CameraModel::valid() const {
-  return width > 0 && height > 0 && std::isfinite(fx) && std::isfinite(fy) && fx > 0 &&
-         fy > 0 && std::isfinite(cx) && std::isfinite(cy) && std::isfinite(k1) &&
-         std::isfinite(k2) && std::isfinite(p1) && std::isfinite(p2) && std::isfinite(k3);
+  return width > 0 && height > 0 && std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0 &&
+         std::isfinite(cx) && std::isfinite(cy) && std::isfinite(k1) && std::isfinite(k2) &&
+         std::isfinite(p1) && std::isfinite(p2) && std::isfinite(k3);
 }
 
 Eigen::Vector2d CameraModel::distortNormalized(const Eigen::Vector2d& xn) const {

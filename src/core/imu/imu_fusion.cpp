@@ -139,10 +139,10 @@ void ImuFusion::aidUp(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu) {
   if (!(s > 0.0) || !std::isfinite(s) || !(b.t > a.t) || !(c.t > b.t)) return;
   // Metric velocity change of the IMU between the mid-points of the last two frame intervals
   // (half a frame behind d: the lag is a zero-mean error that the low-pass averages out).
-  const Eigen::Vector3d dv_odom =
-      s * ((c.c_odom_vis - b.c_odom_vis) / (c.t - b.t) - (b.c_odom_vis - a.c_odom_vis) / (b.t - a.t)) +
-      (c.lever_odom_m - b.lever_odom_m) / (c.t - b.t) -
-      (b.lever_odom_m - a.lever_odom_m) / (b.t - a.t);
+  const Eigen::Vector3d dv_odom = s * ((c.c_odom_vis - b.c_odom_vis) / (c.t - b.t) -
+                                       (b.c_odom_vis - a.c_odom_vis) / (b.t - a.t)) +
+                                  (c.lever_odom_m - b.lever_odom_m) / (c.t - b.t) -
+                                  (b.lever_odom_m - a.lever_odom_m) / (b.t - a.t);
   // Mean specific force in the IMU frame at the end of d minus the linear acceleration:
   // -gravity, i.e. up * |g| (v1 = v0 + g dt + R0 dv).
   // The scale estimator's accelerometer bias is not subtracted: a horizontal bias and a tilt

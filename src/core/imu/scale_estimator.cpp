@@ -259,7 +259,8 @@ ScaleEstimator::Solution ScaleEstimator::solveWindow(const Accum& a) const {
   out.positive = inv_s > 0.0 && std::isfinite(out.scale);
   // Residuals, visual units^2 -> m^2/s^4.
   const double chi2_vis = std::max(0.0, a.vv - 2.0 * y.dot(a.eta) + y.dot(a.info * y));
-  const double res2 = out.positive && a.rows > 0.0 ? chi2_vis * out.scale * out.scale / a.rows : 0.0;
+  const double res2 =
+      out.positive && a.rows > 0.0 ? chi2_vis * out.scale * out.scale / a.rows : 0.0;
   out.residual_rms = std::sqrt(res2);
   const double dof_ratio = a.rows > kN ? a.rows / (a.rows - kN) : 1.0;
   const double chi2_red = res2 * dof_ratio / s2;
@@ -284,13 +285,14 @@ ScaleEstimator::Solution ScaleEstimator::solveScaleOnly(const Accum& a, const Ve
   out.scale = inv_s > 0.0 ? 1.0 / inv_s : std::numeric_limits<double>::infinity();
   out.positive = inv_s > 0.0 && std::isfinite(out.scale);
   const double chi2_vis = std::max(0.0, a.vv - inv_s * ue);
-  const double res2 = out.positive && a.rows > 0.0 ? chi2_vis * out.scale * out.scale / a.rows : 0.0;
+  const double res2 =
+      out.positive && a.rows > 0.0 ? chi2_vis * out.scale * out.scale / a.rows : 0.0;
   out.residual_rms = std::sqrt(res2);
   const double dof_ratio = a.rows > 1.0 ? a.rows / (a.rows - 1.0) : 1.0;
   const double chi2_red = res2 * dof_ratio / s2;
   const double inflation = std::max(1.0, chi2_red) * static_cast<double>(spans_.size());
-  out.rel_sigma = out.positive ? std::sqrt(s2 / uu * inflation)
-                               : std::numeric_limits<double>::infinity();
+  out.rel_sigma =
+      out.positive ? std::sqrt(s2 / uu * inflation) : std::numeric_limits<double>::infinity();
   return out;
 }
 
@@ -313,8 +315,8 @@ void ScaleEstimator::solve() {
     // windows over the same data: cov(s, l) = 2 v_s v_l / (v_s + v_l) of the information-form
     // variances, var(s) = v_s / 2, var(l) = v_l / 2).
     const double vs = std::pow(S.rel_sigma * S.scale, 2), vl = std::pow(L.rel_sigma * L.scale, 2);
-    const double vd = std::max(0.5 * (vs + vl) - 2.0 * vs * vl / std::max(1e-300, vs + vl),
-                               1e-4 * vs);
+    const double vd =
+        std::max(0.5 * (vs + vl) - 2.0 * vs * vl / std::max(1e-300, vs + vl), 1e-4 * vs);
     const double d = S.scale - L.scale;
     z = std::abs(d) / std::sqrt(vd);
     w = std::min(1.0, std::max(0.0, z - p_.scale_switch_sigmas));

@@ -239,7 +239,8 @@ bool Bootstrap::solve(const CameraModel& cam, BootstrapResult* res) {
   normaliseScale(&T, &pts);
   Lin L, Ln;
   linearise(T, pts, true, &L, true);
-  if (getenv("TWV_BS_DEBUG")) fprintf(stderr, "bs start cost %.2f obs %d inl %d N %d K %d\n", L.cost, L.obs, L.inl, N, K);
+  if (getenv("TWV_BS_DEBUG"))
+    fprintf(stderr, "bs start cost %.2f obs %d inl %d N %d K %d\n", L.cost, L.obs, L.inl, N, K);
   double lambda = 1e-4;
   for (int it = 0; it < params_.iterations; ++it) {
     // Schur complement on the depths.
@@ -273,7 +274,8 @@ bool Bootstrap::solve(const CameraModel& cam, BootstrapResult* res) {
     if (!getenv("TWV_BS_NONORM")) normaliseScale(&Tn, &pn);
     linearise(Tn, pn, false, &Ln, false);
     if (getenv("TWV_BS_DEBUG"))
-      fprintf(stderr, "bs it %d lambda %g cost %.2f -> %.2f |dp| %g obs %d inl %d\n", it, lambda, L.cost, Ln.cost, dp.norm(), Ln.obs, Ln.inl);
+      fprintf(stderr, "bs it %d lambda %g cost %.2f -> %.2f |dp| %g obs %d inl %d\n", it, lambda,
+              L.cost, Ln.cost, dp.norm(), Ln.obs, Ln.inl);
     if (Ln.cost < L.cost) {
       T.swap(Tn);
       pts.swap(pn);

@@ -27,7 +27,8 @@ class Undistorter {
     lut_.resize(static_cast<size_t>(w_ + 1) * (h_ + 1));
     for (int y = 0; y <= h_; ++y)
       for (int x = 0; x <= w_; ++x)
-        lut_[static_cast<size_t>(y) * (w_ + 1) + x] = cam.undistortPixel(Eigen::Vector2d(x, y)).cast<float>();
+        lut_[static_cast<size_t>(y) * (w_ + 1) + x] =
+            cam.undistortPixel(Eigen::Vector2d(x, y)).cast<float>();
   }
 
   void apply(EdgeMap* m, std::vector<Eigen::Vector2f>* normal) const {

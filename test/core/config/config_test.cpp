@@ -1,11 +1,11 @@
 // config/default.yaml must name every parameter (it is the documented reference) and load
 // without error; the loader must reject typos and wrong types.
+#include "thin_wire_vo/config/config.h"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <sstream>
-
-#include "thin_wire_vo/config/config.h"
 
 namespace {
 

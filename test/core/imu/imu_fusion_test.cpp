@@ -246,8 +246,8 @@ TEST(ImuFusion, AidedGravityCancelsGyroDrift) {
     for (const auto& fr : r) {
       if (fr.t < s.duration - 5.0) continue;
       // Camera tilt error, as the evaluation measures it.
-      const Eigen::Matrix3d R_odom_cam = fr.st.R_odom_vis * fr.T_w_vis.linear().transpose() *
-                                         fr.T_w_cam.linear();
+      const Eigen::Matrix3d R_odom_cam =
+          fr.st.R_odom_vis * fr.T_w_vis.linear().transpose() * fr.T_w_cam.linear();
       const double e = angleDeg(R_odom_cam.transpose() * Eigen::Vector3d::UnitZ(),
                                 fr.T_w_cam.linear().transpose() * Eigen::Vector3d::UnitZ());
       worst[aided] = std::max(worst[aided], e);
@@ -283,10 +283,10 @@ TEST(ImuFusion, ImplausiblyCloseGroundIsNoScaleCue) {
         pts.emplace_back(-3.0 + 6.0 * u(rng), -2.0 + 2.0 * u(rng), 4.0 + 8.0 * u(rng));
       st = f.update(0.1 + k / 30.0, Eigen::Isometry3d::Identity(), true, &pts);
     }
-    std::printf("floor %.2f below: ground valid %d, camera height %.3f units, median range %.2f, "
-                "scale from height %.3f\n",
-                h, st.ground.valid, st.ground.camera_height_vis, st.median_range_vis,
-                st.scale_from_height);
+    std::printf(
+        "floor %.2f below: ground valid %d, camera height %.3f units, median range %.2f, "
+        "scale from height %.3f\n",
+        h, st.ground.valid, st.ground.camera_height_vis, st.median_range_vis, st.scale_from_height);
     ASSERT_TRUE(st.ground.valid);  // the plane itself is found either way
     EXPECT_NEAR(st.ground.camera_height_vis, h, 0.05 * h);
     if (h < 0.1) {

@@ -112,10 +112,10 @@ TEST(ScaleEstimator, FollowsScaleStep) {
       if (t >= 21.0) worst9 = std::max(worst9, relErr(r[k].est.scale, truth));
       worst_long = std::max(worst_long, relErr(rl[k].est.scale, truth));
     }
-    std::printf("seed %u: worst error 6 s after the step %.2f %% (long window only %.2f %%), "
-                "9 s after %.2f %%, frames beyond 3 sigma %d (long only %d)\n",
-                seed, 100 * worst, 100 * worst_long, 100 * worst9, beyond_3sigma,
-                beyond_3sigma_long);
+    std::printf(
+        "seed %u: worst error 6 s after the step %.2f %% (long window only %.2f %%), "
+        "9 s after %.2f %%, frames beyond 3 sigma %d (long only %d)\n",
+        seed, 100 * worst, 100 * worst_long, 100 * worst9, beyond_3sigma, beyond_3sigma_long);
     EXPECT_LT(worst, 0.05) << "seed " << seed;
     EXPECT_LT(worst, 0.6 * worst_long) << "seed " << seed;
     EXPECT_GT(worst_long, 0.05) << "seed " << seed;

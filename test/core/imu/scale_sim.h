@@ -92,7 +92,8 @@ inline std::vector<ScaleSimPoint> runScaleSim(const ScaleSimConfig& c, const Imu
     if (c.scale_of_t) {
       const Eigen::Vector3d p_odom = R_odom_w * p_w_cam;
       const double s = c.scale_of_t(t);
-      c_clean = k == 0 ? Eigen::Vector3d(p_odom / s) : Eigen::Vector3d(c_clean + (p_odom - p_prev) / s);
+      c_clean =
+          k == 0 ? Eigen::Vector3d(p_odom / s) : Eigen::Vector3d(c_clean + (p_odom - p_prev) / s);
       p_prev = p_odom;
       c_vis = c_clean + c.vis_pos_sigma_m * noise_p / s;
     } else {

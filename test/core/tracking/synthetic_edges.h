@@ -22,7 +22,7 @@ struct SynthCurve {
   Eigen::Vector3d a, b;          // segment
   Eigen::Vector3d center, u, v;  // arc (u, v orthonormal)
   double r = 0, s0 = 0, s1 = 1;
-  float grad_norm = 40.f;        // grey/px
+  float grad_norm = 40.f;  // grey/px
   Eigen::Vector3d at(double s) const {
     if (!arc) return a + b * s;
     return center + r * (std::cos(s) * u + std::sin(s) * v);

@@ -39,8 +39,7 @@ struct Case {
   CameraModel cam = test::testCamera();
 };
 
-void makeCase(unsigned seed, const Eigen::Isometry3d& T_cur_prev, Case* c,
-              double noise_px = 0.0) {
+void makeCase(unsigned seed, const Eigen::Isometry3d& T_cur_prev, Case* c, double noise_px = 0.0) {
   const test::SynthScene sc = randomScene(seed, 160, c->cam);
   renderEdges(sc, c->cam, Eigen::Isometry3d::Identity(), 0.002f, &c->prev, 3, 0.0, seed);
   renderEdges(sc, c->cam, T_cur_prev, 0.002f, &c->cur, 3, noise_px, seed + 1);
@@ -131,8 +130,9 @@ TEST(Tracker, RotationPriorRescuesVeryLargeRotation) {
   makeCase(31, T, &c);
   Tracker tr;
   RotationPrior prior;
-  prior.R_prev_cur = T.linear().transpose() *
-                     Eigen::AngleAxisd(0.3 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  prior.R_prev_cur =
+      T.linear().transpose() *
+      Eigen::AngleAxisd(0.3 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
   prior.weight = 1.0 / std::pow(0.5 * M_PI / 180.0, 2);  // 0.5 deg sigma
   Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
   guess.linear() = prior.R_prev_cur.transpose();

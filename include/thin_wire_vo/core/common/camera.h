@@ -6,11 +6,11 @@
 namespace twv {
 
 struct CameraModel {
-  int width = 0, height = 0;           // px
-  double fx = 0, fy = 0, cx = 0, cy = 0;  // px
+  int width = 0, height = 0;                      // px
+  double fx = 0, fy = 0, cx = 0, cy = 0;          // px
   double k1 = 0, k2 = 0, p1 = 0, p2 = 0, k3 = 0;  // radtan
 
-  bool valid() const;                  // finite positive focal lengths, size > 0
+  bool valid() const;  // finite positive focal lengths, size > 0
   bool hasDistortion() const { return k1 != 0 || k2 != 0 || p1 != 0 || p2 != 0 || k3 != 0; }
 
   // Normalised ideal coordinates -> distorted normalised coordinates.

@@ -48,7 +48,7 @@ struct ImuFusionState {
   ScaleEstimate imu_scale;  // accelerometer cue
   GroundEstimate ground;    // ground plane (visual units, in odom)
   double scale_from_height = std::numeric_limits<double>::quiet_NaN();  // m per visual unit
-  double median_range_vis = std::numeric_limits<double>::quiet_NaN();  // of the edge points
+  double median_range_vis = std::numeric_limits<double>::quiet_NaN();   // of the edge points
   double height_to_imu_ratio =
       std::numeric_limits<double>::quiet_NaN();  // scale_from_height / imu scale
   bool scales_consistent = true;                 // false if both cues exist and disagree
@@ -155,7 +155,7 @@ class ImuFusion {
   // Last consecutive tracked frames for the aided "up" correction.
   struct AidFrame {
     double t;
-    Eigen::Vector3d c_odom_vis;  // camera position, visual units
+    Eigen::Vector3d c_odom_vis;    // camera position, visual units
     Eigen::Vector3d lever_odom_m;  // IMU minus camera position, m
   };
   std::vector<AidFrame> aid_hist_;

@@ -29,10 +29,10 @@ struct ImuParams {
   double still_max_gyro_radps = 0.1;   // rad/s, max |mean gyro| (bias) accepted when still
   double still_accel_norm_tol_mps2 = 0.8;  // m/s^2, | |mean accel| - gravity | when still
   double gravity_mps2 = 9.80665;           // m/s^2, magnitude of gravity
-  double gravity_track_s = 30.0;  // s, accelerometer correction of "up" (0: fixed after init)
+  double gravity_track_s = 30.0;        // s, accelerometer correction of "up" (0: fixed after init)
   double gravity_track_aided_s = 10.0;  // s, the same once the metric scale is valid, with the
-                                       // visual linear acceleration removed (0: not aided)
-  double init_timeout_s = 3.0;    // s of data without stillness before a moving init
+                                        // visual linear acceleration removed (0: not aided)
+  double init_timeout_s = 3.0;          // s of data without stillness before a moving init
   // Gyro bias tracking (3-state Kalman filter).
   double gyro_bias_sigma_radps = 0.02;  // rad/s, prior sigma of the bias without a still period
   double gyro_bias_walk_radps_sqrts = 2e-4;  // rad/s/sqrt(s), bias random walk
@@ -41,17 +41,17 @@ struct ImuParams {
   double visual_rotation_sigma_rad = 0.004;  // rad, noise of one frame-to-frame visual rotation
   double bias_outlier_rad = 0.035;           // rad, larger gyro-vs-visual disagreement is ignored
   // Metric scale (exponentially forgetting least squares over velocity-difference triplets).
-  double scale_span_min_s = 0.15;          // s, shortest span of a triplet
-  double scale_span_max_s = 0.6;           // s, longest span of a triplet
-  int scale_span_count = 3;                // spans, geometrically spaced in [min, max]
-  double scale_forget_s = 8.0;             // s of excited motion, forgetting time constant
+  double scale_span_min_s = 0.15;  // s, shortest span of a triplet
+  double scale_span_max_s = 0.6;   // s, longest span of a triplet
+  int scale_span_count = 3;        // spans, geometrically spaced in [min, max]
+  double scale_forget_s = 8.0;     // s of excited motion, forgetting time constant
   // s, the same for the short window (0: long window only). Off by default: at 3 s the
   // suite's |scale error| falls 16.1 -> 13.4 % (metric ATE 5.8 -> 5.0 %), but the scale then
   // moves more from frame to frame and the wire alerts get worse (hazard wires alerted
   // 12 -> 9 of 16, false-alert events 11 -> 19): the wire stage's multi-frame evidence is
   // kept in metres and does not follow a changing scale yet.
   double scale_short_forget_s = 0.0;
-  double scale_switch_sigmas = 2.0;   // disagreement (sigmas) at which the short window takes over
+  double scale_switch_sigmas = 2.0;  // disagreement (sigmas) at which the short window takes over
   double scale_meas_sigma_mps2 = 0.15;     // m/s^2, assumed noise of one triplet equation
   double scale_min_excitation_mps2 = 0.3;  // m/s^2, rms linear acceleration for full confidence
   double scale_target_rel_sigma = 0.03;    // relative sigma of the scale counted as converged

@@ -143,8 +143,8 @@ class ScaleEstimator {
   Eigen::Vector3d t_cam_imu_ = Eigen::Vector3d::Zero();
   std::deque<Frame> frames_;
 
-  Accum long_, short_;      // long and short forgetting windows
-  double acc2_ = 0.0;       // forgotten sum of |linear acceleration|^2 per triplet
+  Accum long_, short_;  // long and short forgetting windows
+  double acc2_ = 0.0;   // forgotten sum of |linear acceleration|^2 per triplet
   Eigen::Vector3d acc_sum_ = Eigen::Vector3d::Zero();  // forgotten sum of linear accelerations
   double acc_n_ = 0.0;                                 // forgotten number of triplets
   Vec y_ = Vec::Zero();  // [1/s, ba/s, tilt/s] of the estimate (blend of the windows)

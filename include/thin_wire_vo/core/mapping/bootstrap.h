@@ -22,48 +22,60 @@
 namespace twv {
 
 struct BootstrapParams {
-  bool enable = true;                 // bundle-adjust the first frames of every fresh map
-  double trigger_parallax_rel = 0.04; // solve when |t| x median inverse depth reaches this
-  double store_parallax_rel = 0.008;  // keep a frame each time the camera moved this much (same unit)
-  int max_frames = 8;                 // frames kept besides the keyframe
-  int min_frames = 3;                 // frames needed to solve
-  int max_points = 1500;              // keyframe points in the bundle
-  int min_observations = 3;           // frames a point must be matched in
-  int iterations = 10;                // Gauss-Newton iterations
-  double search_range_px = 3.0;       // px, match search range along the gradient
-  double huber_px = 1.0;              // px, Huber threshold
-  double max_grad_angle_deg = 40.0;   // deg, gradient compatibility of a match
-  double max_grad_ratio = 2.5;        // gradient-norm compatibility of a match
-  int sweep_steps = 48;               // inverse-depth samples of the per-point plane sweep
-  double sweep_max_rel = 6.0;         // sweep covers inverse depth 0 .. this x median
-  double min_inlier_fraction = 0.5;   // fewer inlier observations -> bootstrap rejected
+  bool enable = true;                  // bundle-adjust the first frames of every fresh map
+  double trigger_parallax_rel = 0.04;  // solve when |t| x median inverse depth reaches this
+  double store_parallax_rel =
+      0.008;                     // keep a frame each time the camera moved this much (same unit)
+  int max_frames = 8;            // frames kept besides the keyframe
+  int min_frames = 3;            // frames needed to solve
+  int max_points = 1500;         // keyframe points in the bundle
+  int min_observations = 3;      // frames a point must be matched in
+  int iterations = 10;           // Gauss-Newton iterations
+  double search_range_px = 3.0;  // px, match search range along the gradient
+  double huber_px = 1.0;         // px, Huber threshold
+  double max_grad_angle_deg = 40.0;  // deg, gradient compatibility of a match
+  double max_grad_ratio = 2.5;       // gradient-norm compatibility of a match
+  int sweep_steps = 48;              // inverse-depth samples of the per-point plane sweep
+  double sweep_max_rel = 6.0;        // sweep covers inverse depth 0 .. this x median
+  double min_inlier_fraction = 0.5;  // fewer inlier observations -> bootstrap rejected
 
   template <class V>
   void visit(V& v) {
-    v("enable", enable, "bundle-adjust the first frames of every fresh map (keyframe depths + poses)");
-    v("trigger_parallax_rel", trigger_parallax_rel, "solve when the translation from the keyframe x median inverse depth reaches this");
-    v("store_parallax_rel", store_parallax_rel, "keep a frame for the bundle each time the camera moved this much (translation x median inverse depth)");
+    v("enable", enable,
+      "bundle-adjust the first frames of every fresh map (keyframe depths + poses)");
+    v("trigger_parallax_rel", trigger_parallax_rel,
+      "solve when the translation from the keyframe x median inverse depth reaches this");
+    v("store_parallax_rel", store_parallax_rel,
+      "keep a frame for the bundle each time the camera moved this much (translation x median "
+      "inverse depth)");
     v("max_frames", max_frames, "frames kept for the bundle besides the keyframe");
     v("min_frames", min_frames, "frames needed to solve the bundle");
     v("max_points", max_points, "keyframe points in the bundle");
-    v("min_observations", min_observations, "frames a keyframe point must be matched in to enter the bundle");
+    v("min_observations", min_observations,
+      "frames a keyframe point must be matched in to enter the bundle");
     v("iterations", iterations, "Gauss-Newton iterations of the bundle");
-    v("search_range_px", search_range_px, "px, match search range along the gradient in the bundle");
+    v("search_range_px", search_range_px,
+      "px, match search range along the gradient in the bundle");
     v("huber_px", huber_px, "px, Huber threshold of the bundle residuals");
-    v("max_grad_angle_deg", max_grad_angle_deg, "deg, gradient-direction compatibility of a bundle match");
-    v("max_grad_ratio", max_grad_ratio, "gradient-norm compatibility of a bundle match (either way)");
-    v("sweep_steps", sweep_steps, "inverse-depth samples of the per-point plane sweep that initialises the bundle");
-    v("sweep_max_rel", sweep_max_rel, "the plane sweep covers inverse depth 0 .. this x the median");
-    v("min_inlier_fraction", min_inlier_fraction, "0..1, bundle rejected when fewer of its observations are inliers");
+    v("max_grad_angle_deg", max_grad_angle_deg,
+      "deg, gradient-direction compatibility of a bundle match");
+    v("max_grad_ratio", max_grad_ratio,
+      "gradient-norm compatibility of a bundle match (either way)");
+    v("sweep_steps", sweep_steps,
+      "inverse-depth samples of the per-point plane sweep that initialises the bundle");
+    v("sweep_max_rel", sweep_max_rel,
+      "the plane sweep covers inverse depth 0 .. this x the median");
+    v("min_inlier_fraction", min_inlier_fraction,
+      "0..1, bundle rejected when fewer of its observations are inliers");
   }
 };
 
 struct BootstrapResult {
   bool ok = false;
-  int points = 0;          // keyframe points solved
-  int observations = 0;    // matched (point, frame) pairs at the end
+  int points = 0;        // keyframe points solved
+  int observations = 0;  // matched (point, frame) pairs at the end
   double inlier_fraction = 0.0;
-  double rms_px = 0.0;     // of inlier residuals
+  double rms_px = 0.0;  // of inlier residuals
   // Refined poses T_frame_kf of the stored frames, oldest first.
   std::vector<Eigen::Isometry3d> T_frame_kf;
   std::vector<double> stamps;  // s, of the stored frames
@@ -76,7 +88,11 @@ class Bootstrap {
   // Starts collecting for a fresh map whose keyframe is kf (copied) with median inverse
   // depth rho_median (the scale to keep).
   void start(const VoFrame& kf, double rho_median);
-  void stop() { active_ = false; frames_.clear(); poses_.clear(); }
+  void stop() {
+    active_ = false;
+    frames_.clear();
+    poses_.clear();
+  }
   bool active() const { return active_; }
   const VoFrame& keyframe() const { return kf_; }
   int storedFrames() const { return static_cast<int>(frames_.size()); }

@@ -19,9 +19,11 @@
 namespace twv {
 
 struct MappingParams {
-  double init_inv_depth = 0.25;        // 1/unit, inverse-depth prior of a fresh map (sets the visual scale)
-  double init_sigma_rel = 1.0;         // prior sigma of a fresh map, relative to its inverse depth
-  double new_point_sigma_rel = 1.0;    // sigma of unmatched points without a nearby prior, relative to the median
+  double init_inv_depth =
+      0.25;  // 1/unit, inverse-depth prior of a fresh map (sets the visual scale)
+  double init_sigma_rel = 1.0;  // prior sigma of a fresh map, relative to its inverse depth
+  double new_point_sigma_rel =
+      1.0;  // sigma of unmatched points without a nearby prior, relative to the median
   double search_sigmas = 2.5;          // epipolar search covers predicted rho +- this x sigma
   double max_search_px = 40.0;         // px, longest epipolar search segment
   double search_margin_px = 1.5;       // px, search extension beyond both ends (motion error)
@@ -29,54 +31,80 @@ struct MappingParams {
   double max_grad_angle_deg = 40.0;    // deg, gradient-direction compatibility of a match
   double max_grad_ratio = 2.5;         // max gradient-norm ratio of a match (either way)
   double localization_sigma_px = 0.5;  // px, edge localisation error along the gradient
-  double min_epipolar_cos = 0.2;       // |cos| between epipolar line and gradient below this: no depth update
-  double gate_sigmas = 3.0;            // innovation gate of the Kalman update, sigmas
-  double process_noise_rel = 0.01;     // inverse-depth noise added per frame, relative to rho
-  double min_inv_depth = 1e-3;         // 1/unit, lower clamp of inverse depth (far limit)
-  double max_inv_depth = 10.0;         // 1/unit, upper clamp of inverse depth (near limit)
-  double warp_prior_radius_px = 2.0;   // px, search radius (along the gradient) for a forward-warped depth prior
-  bool regularize = true;              // smooth inverse depth along linked chains
-  double reg_max_angle_deg = 30.0;     // deg, neighbours with more gradient-direction difference are not averaged
-  double reg_gate_sigmas = 2.0;        // neighbours whose depths differ by more sigmas are not averaged
-  bool ground_prior = true;            // fresh depths from the ground plane below the camera (see setGround)
-  double ground_prior_sigma_rel = 0.5;  // sigma of a ground-prior depth, relative to its inverse depth
-  double ground_prior_max_depth_heights = 3.0;  // fresh-map depth of points not on a nearer ground, in camera heights
+  double min_epipolar_cos =
+      0.2;                   // |cos| between epipolar line and gradient below this: no depth update
+  double gate_sigmas = 3.0;  // innovation gate of the Kalman update, sigmas
+  double process_noise_rel = 0.01;  // inverse-depth noise added per frame, relative to rho
+  double min_inv_depth = 1e-3;      // 1/unit, lower clamp of inverse depth (far limit)
+  double max_inv_depth = 10.0;      // 1/unit, upper clamp of inverse depth (near limit)
+  double warp_prior_radius_px =
+      2.0;  // px, search radius (along the gradient) for a forward-warped depth prior
+  bool regularize = true;  // smooth inverse depth along linked chains
+  double reg_max_angle_deg =
+      30.0;  // deg, neighbours with more gradient-direction difference are not averaged
+  double reg_gate_sigmas = 2.0;  // neighbours whose depths differ by more sigmas are not averaged
+  bool ground_prior = true;  // fresh depths from the ground plane below the camera (see setGround)
+  double ground_prior_sigma_rel =
+      0.5;  // sigma of a ground-prior depth, relative to its inverse depth
+  double ground_prior_max_depth_heights =
+      3.0;  // fresh-map depth of points not on a nearer ground, in camera heights
 
   template <class V>
   void visit(V& v) {
-    v("init_inv_depth", init_inv_depth, "1/unit, inverse-depth prior of a fresh map (fixes the monocular scale at start)");
-    v("init_sigma_rel", init_sigma_rel, "sigma of the prior of a fresh map, relative to its inverse depth");
-    v("new_point_sigma_rel", new_point_sigma_rel, "sigma of new unmatched points without nearby prior, relative to the map median inverse depth");
-    v("search_sigmas", search_sigmas, "epipolar search covers the predicted inverse depth +- this many sigmas");
+    v("init_inv_depth", init_inv_depth,
+      "1/unit, inverse-depth prior of a fresh map (fixes the monocular scale at start)");
+    v("init_sigma_rel", init_sigma_rel,
+      "sigma of the prior of a fresh map, relative to its inverse depth");
+    v("new_point_sigma_rel", new_point_sigma_rel,
+      "sigma of new unmatched points without nearby prior, relative to the map median inverse "
+      "depth");
+    v("search_sigmas", search_sigmas,
+      "epipolar search covers the predicted inverse depth +- this many sigmas");
     v("max_search_px", max_search_px, "px, maximal length of the epipolar search segment");
-    v("search_margin_px", search_margin_px, "px, extension of the epipolar search beyond both ends (motion error)");
+    v("search_margin_px", search_margin_px,
+      "px, extension of the epipolar search beyond both ends (motion error)");
     v("search_step_px", search_step_px, "px, sampling step along the epipolar line");
-    v("max_grad_angle_deg", max_grad_angle_deg, "deg, max gradient-direction difference of a mapping match");
-    v("max_grad_ratio", max_grad_ratio, "max ratio of the gradient norms of a mapping match (either way)");
-    v("localization_sigma_px", localization_sigma_px, "px, edge localisation error along the gradient (measurement noise)");
-    v("min_epipolar_cos", min_epipolar_cos, "|cos| of the angle between epipolar line and gradient below which a match gives no depth");
+    v("max_grad_angle_deg", max_grad_angle_deg,
+      "deg, max gradient-direction difference of a mapping match");
+    v("max_grad_ratio", max_grad_ratio,
+      "max ratio of the gradient norms of a mapping match (either way)");
+    v("localization_sigma_px", localization_sigma_px,
+      "px, edge localisation error along the gradient (measurement noise)");
+    v("min_epipolar_cos", min_epipolar_cos,
+      "|cos| of the angle between epipolar line and gradient below which a match gives no depth");
     v("gate_sigmas", gate_sigmas, "innovation gate of the inverse-depth Kalman update, in sigmas");
-    v("process_noise_rel", process_noise_rel, "inverse-depth process noise per frame, relative to the inverse depth");
+    v("process_noise_rel", process_noise_rel,
+      "inverse-depth process noise per frame, relative to the inverse depth");
     v("min_inv_depth", min_inv_depth, "1/unit, lower clamp of inverse depth (farthest depth)");
     v("max_inv_depth", max_inv_depth, "1/unit, upper clamp of inverse depth (nearest depth)");
-    v("warp_prior_radius_px", warp_prior_radius_px, "px, radius along the gradient for a forward-warped depth prior");
-    v("regularize", regularize, "smooth inverse depth along linked chains (never across discontinuities)");
-    v("reg_max_angle_deg", reg_max_angle_deg, "deg, chain neighbours with larger gradient-direction difference are not averaged");
-    v("reg_gate_sigmas", reg_gate_sigmas, "chain neighbours whose inverse depths differ by more sigmas are not averaged");
-    v("ground_prior", ground_prior, "prior depth of a fresh map and of new points from the ground plane (camera height below, gravity or level camera), instead of one constant");
-    v("ground_prior_sigma_rel", ground_prior_sigma_rel, "sigma of a fresh-map depth taken from the ground plane, relative to its inverse depth (points nearer than the ground are within it)");
-    v("ground_prior_max_depth_heights", ground_prior_max_depth_heights, "fresh-map prior depth of points whose ray meets no ground nearer (walls, objects, rays above the horizon), in camera heights");
+    v("warp_prior_radius_px", warp_prior_radius_px,
+      "px, radius along the gradient for a forward-warped depth prior");
+    v("regularize", regularize,
+      "smooth inverse depth along linked chains (never across discontinuities)");
+    v("reg_max_angle_deg", reg_max_angle_deg,
+      "deg, chain neighbours with larger gradient-direction difference are not averaged");
+    v("reg_gate_sigmas", reg_gate_sigmas,
+      "chain neighbours whose inverse depths differ by more sigmas are not averaged");
+    v("ground_prior", ground_prior,
+      "prior depth of a fresh map and of new points from the ground plane (camera height below, "
+      "gravity or level camera), instead of one constant");
+    v("ground_prior_sigma_rel", ground_prior_sigma_rel,
+      "sigma of a fresh-map depth taken from the ground plane, relative to its inverse depth "
+      "(points nearer than the ground are within it)");
+    v("ground_prior_max_depth_heights", ground_prior_max_depth_heights,
+      "fresh-map prior depth of points whose ray meets no ground nearer (walls, objects, rays "
+      "above the horizon), in camera heights");
   }
 };
 
 struct MappingStats {
-  int points = 0;         // kept points of the new frame
-  int matched = 0;        // found an epipolar match
-  int updated = 0;        // of which Kalman-updated with a depth observation
-  int inconsistent = 0;   // match rejected by the innovation gate
-  int warp_prior = 0;     // unmatched, initialised from a forward-warped neighbour
-  int fresh = 0;          // unmatched, wide prior
-  int regularized = 0;    // points smoothed along their chain
+  int points = 0;                 // kept points of the new frame
+  int matched = 0;                // found an epipolar match
+  int updated = 0;                // of which Kalman-updated with a depth observation
+  int inconsistent = 0;           // match rejected by the innovation gate
+  int warp_prior = 0;             // unmatched, initialised from a forward-warped neighbour
+  int fresh = 0;                  // unmatched, wide prior
+  int regularized = 0;            // points smoothed along their chain
   double median_inv_depth = 0.0;  // 1/unit, of the new map
 };
 

@@ -53,9 +53,9 @@ struct VoParams {
   // 9.6 -> 4.6 mm over 3.8 s) but the suite's monocular Sim(3) ATE rises 3.6 -> 4.6 %.
   double kf_still_translation_rel = 0.0;
   double kf_still_rotation_deg = 0.2;  // deg
-  double kf_min_quality = 0.45;  // new keyframe when the tracking quality falls below this
-  double kf_max_age_s = 3.0;     // s, new keyframe at least this often
-  int min_init_points = 150;     // edge points a frame needs to (re)initialise the map
+  double kf_min_quality = 0.45;        // new keyframe when the tracking quality falls below this
+  double kf_max_age_s = 3.0;           // s, new keyframe at least this often
+  int min_init_points = 150;           // edge points a frame needs to (re)initialise the map
   double recover_window_s =
       0.5;  // s, after a failure keep trying against the last good map this long
   double extrapolate_window_s =
