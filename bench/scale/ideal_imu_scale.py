@@ -1,23 +1,15 @@
 #!/usr/bin/env python3
 # Diagnostic for the metric scale (issue 5): needs numpy (Debian python3-numpy, /usr/bin/python3).
 # Ideal-IMU check: triplet accelerations of the GT vs of the visual trajectory (odom increments /
+# running scale), both in the GT world frame after a Umeyama rotation fit.
 # usage: SPANS="5 9" WIN=4 STEP=2 ideal_imu_scale.py GT.tum RUN_DIR: least-squares scale of the
 # visual triplet accelerations against the ground truth's (a perfect IMU), per window, all axes,
 # vertical, horizontal and along the optical axis; "imu" = the estimator's scale at the window end.
-# running scale), both in the GT world frame after a Umeyama rotation fit; per window LS scale.
 import sys, csv, os, numpy as np
-def tum(p):
-    d={}
-    for l in open(p):
-        if l.startswith('#') or not l.strip(): continue
-        v=[float(x) for x in l.split()]; d[round(v[0],4)]=np.array(v[1:4])
-    return d
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tum_io import tum
 def tumq(p):
-    d={}
-    for l in open(p):
-        if l.startswith('#') or not l.strip(): continue
-        v=[float(x) for x in l.split()]; d[round(v[0],4)]=np.array(v[4:8])
-    return d
+    return tum(p, slice(4, 8))
 def Rq(q):
     x,y,z,w=q; return np.array([[1-2*(y*y+z*z),2*(x*y-z*w),2*(x*z+y*w)],[2*(x*y+z*w),1-2*(x*x+z*z),2*(y*z-x*w)],[2*(x*z-y*w),2*(y*z+x*w),1-2*(x*x+y*y)]])
 gq=tumq(sys.argv[1])

@@ -3,12 +3,8 @@
 # usage: scale_segments.py SUITE_OUT [SUITE_CACHE]: Sim(3) scale error of the published trajectory
 # over all frames, after the IMU scale became valid, and from 5 s after that.
 import sys, csv, os, numpy as np
-def tum(p):
-    d={}
-    for l in open(p):
-        if l.startswith('#') or not l.strip(): continue
-        v=[float(x) for x in l.split()]; d[round(v[0],4)]=np.array(v[1:4])
-    return d
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tum_io import tum
 def sim3(E,G):
     me,mg=E.mean(0),G.mean(0); e=E-me; g=G-mg
     C=g.T@e/len(E); U,S,Wt=np.linalg.svd(C); D=np.eye(3); D[2,2]=np.sign(np.linalg.det(U@Wt))

@@ -1,17 +1,11 @@
 #!/usr/bin/env python3
 # Diagnostic for the metric scale (issue 5): needs numpy (Debian python3-numpy, /usr/bin/python3).
-# usage: python3 ws_an.py GT_TUM RUN_DIR   (env W window frames)
-# usage: W=60 visual_scale_windows.py GT.tum RUN_DIR: true m per visual unit over windows of W
-# frames (odom increments / the running scale, against the GT) vs the scale in use.
-# reconstructs the visual-unit trajectory (odom increments / running scale) and prints the
-# true visual scale (m per visual unit) over windows vs the IMU/in-use scale.
+# usage: W=60 visual_scale_windows.py GT.tum RUN_DIR: reconstructs the visual-unit trajectory
+# (odom increments / the running scale) and prints the true visual scale (m per visual unit,
+# against the GT) over windows of W frames vs the scale in use and the IMU scale.
 import sys, csv, os, numpy as np
-def tum(p):
-    d={}
-    for l in open(p):
-        if l.startswith('#') or not l.strip(): continue
-        v=[float(x) for x in l.split()]; d[round(v[0],4)]=np.array(v[1:4])
-    return d
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tum_io import tum
 gt=tum(sys.argv[1]); es=tum(sys.argv[2]+'/trajectory.tum')
 rows={round(float(r['stamp']),4):r for r in csv.DictReader(open(sys.argv[2]+'/timing.csv'))}
 ks=sorted(k for k in es if k in gt and k in rows)
