@@ -52,13 +52,22 @@ TEST(ScaleEstimator, RecoversKnownScaleWhileWalking) {
   }
 }
 
+// The two-window estimator (off by default, see imu_params.h) and the long window alone.
+ImuParams twoWindowParams() {
+  ImuParams p;
+  p.scale_short_forget_s = 3.0;
+  return p;
+}
+ImuParams longOnly(ImuParams p) {
+  p.scale_short_forget_s = 0.0;
+  return p;
+}
+
 // Two windows on a constant scale: the short window almost never takes over, and the estimate
 // and its sigma are those of the long window alone.
 TEST(ScaleEstimator, ShortWindowIdleOnConstantScale) {
-  ImuParams p;
-  p.scale_short_forget_s = 3.0;  // the two-window estimator (off by default, see imu_params.h)
-  ImuParams long_only = p;
-  long_only.scale_short_forget_s = 0.0;
+  const ImuParams p = twoWindowParams();
+  const ImuParams long_only = longOnly(p);
   ScaleSimConfig c = defaultScaleSim();
   for (unsigned seed = 1; seed <= 4; ++seed) {
     c.seed = seed;
@@ -86,10 +95,8 @@ TEST(ScaleEstimator, ShortWindowIdleOnConstantScale) {
 // estimate is within 5 % 6 s after the jump (once the windows agree within ~2 sigma of their
 // difference the long one takes over again, still lagging by up to ~3-4 %).
 TEST(ScaleEstimator, FollowsScaleStep) {
-  ImuParams p;
-  p.scale_short_forget_s = 3.0;  // the two-window estimator (off by default, see imu_params.h)
-  ImuParams long_only = p;
-  long_only.scale_short_forget_s = 0.0;
+  const ImuParams p = twoWindowParams();
+  const ImuParams long_only = longOnly(p);
   ScaleSimConfig c = defaultScaleSim();
   c.scale_of_t = [](double t) { return t < 12.0 ? 2.7 : 2.7 * 1.25; };
   for (unsigned seed = 1; seed <= 4; ++seed) {
@@ -129,10 +136,8 @@ TEST(ScaleEstimator, FollowsScaleStep) {
 // The VO's scale grows 3 %/s (x1.8 over 20 s), as a monocular VO's does: the long window lags
 // by about rate x forgetting time, the short one by rate x its shorter time.
 TEST(ScaleEstimator, FollowsScaleRamp) {
-  ImuParams p;
-  p.scale_short_forget_s = 3.0;  // the two-window estimator (off by default, see imu_params.h)
-  ImuParams long_only = p;
-  long_only.scale_short_forget_s = 0.0;
+  const ImuParams p = twoWindowParams();
+  const ImuParams long_only = longOnly(p);
   ScaleSimConfig c = defaultScaleSim();
   c.scale_of_t = [](double t) { return 2.7 * std::exp(0.03 * t); };
   for (unsigned seed = 1; seed <= 4; ++seed) {
