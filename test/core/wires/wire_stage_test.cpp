@@ -107,6 +107,15 @@ std::vector<Eigen::Vector3d> headWire(double x, double sway_x = 0.0, double sway
   return w;
 }
 
+// The textured background and a head-level wire 5 m ahead (the wire's object id in *wires).
+Scene headWireScene(int, std::set<int>* wires) {
+  Scene s;
+  addBackground(&s);
+  wires->insert(static_cast<int>(s.objects.size()));
+  s.add(headWire(5.0), true, true);
+  return s;
+}
+
 TEST(WireStage, OnlyTheCatenaryBecomesAWireNotTheFacadeLineOrTheKerb) {
   const auto wire = headWire(5.0);
   auto scene_at = [&](int, std::set<int>* wires) {
@@ -236,13 +245,7 @@ TEST(WireStage, TracksOfOneWireMergeIntoTheOlderId) {
 }
 
 TEST(WireStage, LowScaleConfidenceScalesTheReportedConfidenceButStillAlerts) {
-  auto scene_at = [&](int, std::set<int>* wires) {
-    Scene s;
-    addBackground(&s);
-    wires->insert(static_cast<int>(s.objects.size()));
-    s.add(headWire(5.0), true, true);
-    return s;
-  };
+  const auto scene_at = headWireScene;
   WalkOptions sure, unsure;
   unsure.scale_confidence = 0.05;  // below min_alert_confidence
   const auto a = walk(30, scene_at, sure), b = walk(30, scene_at, unsure);
@@ -540,13 +543,7 @@ TEST(WireStage, AlertEndsWhenTheWireLeavesTheCorridor) {
 }
 
 TEST(WireStage, NoGravityOrNoScaleMeansNoAlertsButTracks) {
-  auto scene_at = [&](int, std::set<int>* wires) {
-    Scene s;
-    addBackground(&s);
-    wires->insert(static_cast<int>(s.objects.size()));
-    s.add(headWire(5.0), true, true);
-    return s;
-  };
+  const auto scene_at = headWireScene;
   WalkOptions no_gravity;
   no_gravity.gravity = false;
   auto log = walk(20, scene_at, no_gravity);
