@@ -237,6 +237,21 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
 // inertial side is accurate. Rows all carry the metric noise scale_meas_sigma_mps2, i.e.
 // (scale_meas_sigma/s) in visual units; the priors on ba and tilt become priors on ba/s and
 // tilt/s of width sigma/s, so s cancels from the normal equations.
+// Scale from 1/s, residual rms (visual units^2 -> m^2/s^4) from the visual chi2 over `rows`
+// equations with `params` unknowns; returns the sigma inflation: reduced chi2 (at least 1)
+// times the number of spans (triplets of the different spans share their newest frame:
+// counted as one).
+double ScaleEstimator::finish(double inv_s, double chi2_vis, double rows, int params,
+                              Solution* out) const {
+  out->scale = inv_s > 0.0 ? 1.0 / inv_s : std::numeric_limits<double>::infinity();
+  out->positive = inv_s > 0.0 && std::isfinite(out->scale);
+  const double res2 = out->positive && rows > 0.0 ? chi2_vis * out->scale * out->scale / rows : 0.0;
+  out->residual_rms = std::sqrt(res2);
+  const double dof_ratio = rows > params ? rows / (rows - params) : 1.0;
+  const double s2 = p_.scale_meas_sigma_mps2 * p_.scale_meas_sigma_mps2;
+  return std::max(1.0, res2 * dof_ratio / s2) * static_cast<double>(spans_.size());
+}
+
 ScaleEstimator::Solution ScaleEstimator::solveWindow(const Accum& a) const {
   Solution out;
   const double s2 = p_.scale_meas_sigma_mps2 * p_.scale_meas_sigma_mps2;
@@ -254,18 +269,8 @@ ScaleEstimator::Solution ScaleEstimator::solveWindow(const Accum& a) const {
   if (!y.allFinite()) return out;
   out.ok = true;
   out.y = y;
-  const double inv_s = y(0);
-  out.scale = inv_s > 0.0 ? 1.0 / inv_s : std::numeric_limits<double>::infinity();
-  out.positive = inv_s > 0.0 && std::isfinite(out.scale);
-  // Residuals, visual units^2 -> m^2/s^4.
   const double chi2_vis = std::max(0.0, a.vv - 2.0 * y.dot(a.eta) + y.dot(a.info * y));
-  const double res2 =
-      out.positive && a.rows > 0.0 ? chi2_vis * out.scale * out.scale / a.rows : 0.0;
-  out.residual_rms = std::sqrt(res2);
-  const double dof_ratio = a.rows > kN ? a.rows / (a.rows - kN) : 1.0;
-  const double chi2_red = res2 * dof_ratio / s2;
-  // Triplets of the different spans share their newest frame: count them as one.
-  const double inflation = std::max(1.0, chi2_red) * static_cast<double>(spans_.size());
+  const double inflation = finish(y(0), chi2_vis, a.rows, kN, &out);
   // Information of y in visual units is s^2 H; var(s) = s^4 var(1/s) = s^2 (H^-1)_00.
   const Mat cov = ldlt.solve(Mat::Identity());
   out.rel_sigma = out.positive ? std::sqrt(std::max(0.0, cov(0, 0) * inflation))
@@ -282,15 +287,7 @@ ScaleEstimator::Solution ScaleEstimator::solveScaleOnly(const Accum& a, const Ve
   const double inv_s = ue / uu;
   out.ok = true;
   out.y = inv_s * u;
-  out.scale = inv_s > 0.0 ? 1.0 / inv_s : std::numeric_limits<double>::infinity();
-  out.positive = inv_s > 0.0 && std::isfinite(out.scale);
-  const double chi2_vis = std::max(0.0, a.vv - inv_s * ue);
-  const double res2 =
-      out.positive && a.rows > 0.0 ? chi2_vis * out.scale * out.scale / a.rows : 0.0;
-  out.residual_rms = std::sqrt(res2);
-  const double dof_ratio = a.rows > 1.0 ? a.rows / (a.rows - 1.0) : 1.0;
-  const double chi2_red = res2 * dof_ratio / s2;
-  const double inflation = std::max(1.0, chi2_red) * static_cast<double>(spans_.size());
+  const double inflation = finish(inv_s, std::max(0.0, a.vv - inv_s * ue), a.rows, 1, &out);
   out.rel_sigma =
       out.positive ? std::sqrt(s2 / uu * inflation) : std::numeric_limits<double>::infinity();
   return out;

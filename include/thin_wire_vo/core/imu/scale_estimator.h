@@ -128,6 +128,7 @@ class ScaleEstimator {
     double residual_rms = 0.0;  // m/s^2
   };
 
+  double finish(double inv_s, double chi2_vis, double rows, int params, Solution* out) const;
   int findFrame(double t_target, int before) const;
   bool deltaBetween(int a, int b, ImuDelta* d) const;
   Solution solveWindow(const Accum& a) const;
