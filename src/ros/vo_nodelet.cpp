@@ -48,6 +48,7 @@ VoNodelet::VoNodelet() = default;
 VoNodelet::~VoNodelet() {
   // Stop callbacks before the pipeline and buffers they use go away.
   diag_timer_.stop();
+  pending_timer_.stop();
   cam_sub_.shutdown();
   imu_sub_.shutdown();
   reset_srv_.shutdown();
@@ -83,6 +84,11 @@ void VoNodelet::loadParams(ros::NodeHandle& pnh) {
   pnh.param("mono16_shift", opt_.mono16_shift, opt_.mono16_shift);
   pnh.param("error_hold_s", opt_.error_hold_s, opt_.error_hold_s);
   pnh.param("imu_stale_s", opt_.imu_stale_s, opt_.imu_stale_s);
+  pnh.param("imu_wait_s", opt_.imu_wait_s, opt_.imu_wait_s);
+  if (!(opt_.imu_wait_s >= 0.0) || opt_.imu_wait_s > 1.0) {
+    NODELET_WARN("~imu_wait_s %g out of [0, 1] s: using 0.05", opt_.imu_wait_s);
+    opt_.imu_wait_s = 0.05;
+  }
   // ~use_imu is a short alias of ~general/use_imu (it also decides whether to subscribe).
   pnh.param("use_imu", params_.general.use_imu, params_.general.use_imu);
   opt_.image_queue_size = std::max(1, opt_.image_queue_size);
@@ -118,6 +124,14 @@ void VoNodelet::onInit() {
   diag_->add("pipeline", this, &VoNodelet::diagnose);
   diag_timer_ =
       nh.createTimer(ros::Duration(0.5), [this](const ros::TimerEvent&) { diag_->update(); });
+  // One-shot, re-armed per waiting frame; on the same single-threaded queue as the callbacks.
+  pending_timer_ = nh.createWallTimer(
+      ros::WallDuration(std::max(1e-3, opt_.imu_wait_s)),
+      [this](const ros::WallTimerEvent&) {
+        if (pending_img_) ++frames_imu_wait_timeout_;
+        flushPendingFrame();
+      },
+      true, false);
 
   // image_transport reads ~image_transport (raw, compressed, ...) from the private namespace.
   image_transport::TransportHints hints("raw", ros::TransportHints().tcpNoDelay(), pnh);
@@ -148,6 +162,36 @@ void VoNodelet::badInput(const std::string& why) {
 
 void VoNodelet::onImage(const sensor_msgs::ImageConstPtr& img,
                         const sensor_msgs::CameraInfoConstPtr& info) {
+  // A frame still waiting for the IMU goes first (with what has arrived): order is kept.
+  flushPendingFrame();
+  // Wait for the IMU to cover this frame only while IMU data are flowing: without an IMU
+  // (or with a stalled one) frames are processed at once, visual-only.
+  const bool imu_live = params_.general.use_imu && opt_.imu_wait_s > 0.0 && imu_received_ > 0 &&
+                        (ros::WallTime::now() - last_imu_wall_).toSec() < opt_.imu_wait_s + 0.2;
+  if (imu_live && newest_imu_cam_s_ < img->header.stamp.toSec()) {
+    pending_img_ = img;
+    pending_info_ = info;
+    ++frames_waited_imu_;
+    pending_timer_.stop();
+    pending_timer_.setPeriod(ros::WallDuration(opt_.imu_wait_s));
+    pending_timer_.start();
+    return;
+  }
+  processImage(img, info);
+}
+
+void VoNodelet::flushPendingFrame() {
+  if (!pending_img_) return;
+  pending_timer_.stop();
+  const sensor_msgs::ImageConstPtr img = pending_img_;
+  const sensor_msgs::CameraInfoConstPtr info = pending_info_;
+  pending_img_.reset();
+  pending_info_.reset();
+  processImage(img, info);
+}
+
+void VoNodelet::processImage(const sensor_msgs::ImageConstPtr& img,
+                             const sensor_msgs::CameraInfoConstPtr& info) {
   ++frames_received_;
   // Frames lost to the queue of 1 (CPU starvation) show as gaps in the publisher's seq.
   const uint32_t seq = img->header.seq;
@@ -380,6 +424,10 @@ void VoNodelet::onImu(const sensor_msgs::ImuConstPtr& msg) {
     imu_pending_.clear();
   }
   pipeline_->addImu(twv::imuFromMsg(*msg));
+  newest_imu_cam_s_ = std::max(newest_imu_cam_s_,
+                               msg->header.stamp.toSec() - params_.imu.time_offset_s);
+  if (pending_img_ && newest_imu_cam_s_ >= pending_img_->header.stamp.toSec())
+    flushPendingFrame();
 }
 
 bool VoNodelet::onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
@@ -423,6 +471,8 @@ void VoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
            last_reset_reason_.empty() ? std::string("none") : last_reset_reason_);
   stat.add("last frame ms", last_total_ms_);
   stat.add("imu samples received", imu_received_);
+  stat.add("frames that waited for the IMU", frames_waited_imu_);
+  stat.add("frames processed after the IMU wait timed out", frames_imu_wait_timeout_);
   stat.add("imu -> camera extrinsic", imu_rot_source_);
   stat.add("imu warning", last_imu_warning_.empty() ? std::string("none") : last_imu_warning_);
   stat.add("camera", have_cam_ ? sizeStr(cam_.width, cam_.height) + " frame " + cam_frame_

@@ -262,6 +262,59 @@ class NodeIoTest(unittest.TestCase):
         for s in subs:
             s.unregister()
 
+    def test_10_frame_waits_for_late_imu(self):
+        """The IMU samples up to an image's stamp arrive 30 ms after the image (another
+        connection, a driver's latency): the frame waits for them (~imu_wait_s) and is fused
+        with the IMU instead of running visual-only. When the IMU stops, a frame is processed
+        without waiting."""
+        imu_pub = rospy.Publisher("/imu", Imu, queue_size=100)
+        t0 = time.time()
+        while imu_pub.get_num_connections() == 0 and time.time() - t0 < 5:
+            time.sleep(0.05)
+        waited0 = None
+        s = self.d.last_diag()
+        if s is not None:
+            waited0 = int(kv(s, "frames that waited for the IMU"))
+        T = type(self).t + 0.2
+        frames = []
+        for k in range(80):  # 100 Hz IMU lagging 30 ms, a frame every 50 ms
+            T += 0.01
+            m = Imu()
+            m.header.stamp = stamp(T - 0.03)
+            m.header.frame_id = "imu_link"
+            m.linear_acceleration.z = 9.81
+            imu_pub.publish(m)
+            if k % 5 == 4:
+                img, info = self.next_frame(t=T)
+                self.d.send(img, info)
+                frames.append(img.header.stamp)
+            time.sleep(0.01)
+        for k in range(1, 6):  # the IMU catches up with the last frame
+            m = Imu()
+            m.header.stamp = stamp(T - 0.03 + 0.01 * k)
+            m.header.frame_id = "imu_link"
+            m.linear_acceleration.z = 9.81
+            imu_pub.publish(m)
+        st = [self.d.wait_for(self.d.status, t) for t in frames]
+        self.assertTrue(all(x is not None for x in st), "frames without ~status")
+        self.assertTrue(all(self.d.wait_for(self.d.alerts, t) is not None for t in frames))
+        active = [x.imu_active for x in st[2:]]
+        self.assertGreaterEqual(sum(active), len(active) - 1,
+                                "frames fused without their IMU interval: %s" % active)
+        s = self.d.wait_diag(lambda d: int(kv(d, "frames that waited for the IMU")) >=
+                             (waited0 or 0) + len(frames) - 2)
+        self.assertIsNotNone(s, "diagnostics should count the frames that waited for the IMU")
+        # The IMU has stopped: the next frame is answered at once (no wait for samples that
+        # will not come), visual-only.
+        time.sleep(0.6)
+        img, info = self.next_frame(dt=0.05)
+        t1 = time.time()
+        r = self.d.frame(img, info, timeout=3.0)
+        self.assertIsNotNone(r["alerts"])
+        self.assertFalse(r["status"].imu_active)
+        rospy.loginfo("late IMU: %d of %d frames fused; answer without IMU after %.0f ms",
+                      sum(active), len(active), 1000 * (time.time() - t1))
+
 
 if __name__ == "__main__":
     rostest.rosrun("thin_wire_vo", "test_node_io", NodeIoTest, sys.argv)

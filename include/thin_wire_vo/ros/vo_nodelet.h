@@ -43,6 +43,10 @@ struct RosOptions {
   int mono16_shift = -1;          // bits; -1 = automatic (see ImageToMono8)
   double error_hold_s = 5.0;      // s (wall), diagnostics stay ERROR this long after bad input
   double imu_stale_s = 1.0;       // s (wall), no IMU for this long -> diagnostics WARN
+  // s (wall): a frame whose stamp the IMU does not cover yet (the IMU and image topics are
+  // separate connections: samples up to the image time may arrive after it) waits this long
+  // for them; then it is processed with what has arrived. 0 = never wait.
+  double imu_wait_s = 0.05;
 };
 
 class VoNodelet : public nodelet::Nodelet {
@@ -55,6 +59,11 @@ class VoNodelet : public nodelet::Nodelet {
   void loadParams(ros::NodeHandle& pnh);
   void onImage(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::CameraInfoConstPtr& info);
   void onImu(const sensor_msgs::ImuConstPtr& msg);
+  // Processes one frame (the pipeline and every output).
+  void processImage(const sensor_msgs::ImageConstPtr& img,
+                    const sensor_msgs::CameraInfoConstPtr& info);
+  // Processes the frame waiting for IMU samples, if any.
+  void flushPendingFrame();
   bool onReset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
 
@@ -101,6 +110,12 @@ class VoNodelet : public nodelet::Nodelet {
   std::deque<sensor_msgs::ImuConstPtr> imu_pending_;
   ros::WallTime last_imu_wall_;
   uint64_t imu_received_ = 0;
+  double newest_imu_cam_s_ = -1e300;  // newest IMU stamp received, in camera time (s)
+  // A frame waiting (at most imu_wait_s) for the IMU to cover its stamp.
+  sensor_msgs::ImageConstPtr pending_img_;
+  sensor_msgs::CameraInfoConstPtr pending_info_;
+  ros::WallTimer pending_timer_;
+  uint64_t frames_waited_imu_ = 0, frames_imu_wait_timeout_ = 0;
 
   // Counters (diagnostics, ~status.frames_dropped).
   uint64_t frames_received_ = 0, frames_processed_ = 0;
