@@ -424,10 +424,9 @@ void VoNodelet::onImu(const sensor_msgs::ImuConstPtr& msg) {
     imu_pending_.clear();
   }
   pipeline_->addImu(twv::imuFromMsg(*msg));
-  newest_imu_cam_s_ = std::max(newest_imu_cam_s_,
-                               msg->header.stamp.toSec() - params_.imu.time_offset_s);
-  if (pending_img_ && newest_imu_cam_s_ >= pending_img_->header.stamp.toSec())
-    flushPendingFrame();
+  newest_imu_cam_s_ =
+      std::max(newest_imu_cam_s_, msg->header.stamp.toSec() - params_.imu.time_offset_s);
+  if (pending_img_ && newest_imu_cam_s_ >= pending_img_->header.stamp.toSec()) flushPendingFrame();
 }
 
 bool VoNodelet::onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
