@@ -8,6 +8,10 @@
 #   bench/wire_dump_diagnose.py RENDER /tmp/run.dump [v]     (v: one line per frame)
 # Pure Python 3 + PyYAML; the wire is projected with the ground-truth poses and camera.
 import sys, math, yaml, collections
+# Start conditions of an alert (T line field 25, wire_stage.cpp hazards()): the frames where the
+# wire's track was hazardous but not alerted are counted under each condition it failed.
+BLOCKS = [(1, 'unconf'), (2, 'short'), (4, 'along'), (8, 'below'), (16, 'lowconf'),
+          (32, 'hits'), (64, 'near')]
 gt_dir, dump_path = sys.argv[1], sys.argv[2]
 verbose = len(sys.argv) > 3
 sc = yaml.safe_load(open(gt_dir + '/scene.yaml'))
@@ -89,10 +93,17 @@ for wi, w in enumerate(wires):
         if any(x[1] == '1' for x in tr): C['f_conf'] += 1
         if any(x[8] == '1' for x in tr): C['f_hazard'] += 1
         if any(x[13] == '1' for x in tr): C['f_alert'] += 1
+        elif any(x[8] == '1' for x in tr) and len(tr[0]) > 25:
+            # Hazardous but not alerted: which start condition failed (any of its tracks).
+            blk = 0
+            for x in tr:
+                if x[8] == '1': blk |= int(x[25])
+            for bit, name in BLOCKS:
+                if blk & bit: C['b_' + name] += 1
         if verbose:
             print(f"t {t:.2f} d {d:.2f} cand {stat} noncand {nmiss} tracks " +
                   ' '.join(f"[id{x[0]} c{x[1]} o{x[2]} h{x[3]} tri{x[4]} iso{x[5]} L{x[6]} r{x[7]} hz{x[8]} d{x[9]} h{x[10]} lv{x[11]} rs{x[12]} A{x[13]} ah{x[24]}]" for x in tr))
-    print("bin     frames f_cand f_noncand f_track f_conf f_hazard f_alert | cand fit shape ground vert fewdepth | npts nsamp nmatch zerr relsig")
+    print("bin     frames f_cand f_noncand f_track f_conf f_hazard f_alert | cand fit shape ground vert fewdepth | npts nsamp nmatch zerr relsig | hazard, no alert: " + ' '.join(n for _, n in BLOCKS))
     for b, C in bins.items():
         n = max(1, C['cand']); ne = max(1, C['rhoerr_n'])
-        print(f"{b[0]:>2}-{b[1]:<3} {C['frames']:6d} {C['f_cand']:6d} {C['f_noncand']:9d} {C['f_track']:7d} {C['f_conf']:6d} {C['f_hazard']:8d} {C['f_alert']:7d} | {C['cand']:4d} {C['st_fit']:3d} {C['st_shape']:5d} {C['st_ground']:6d} {C['st_vert']:4d} {C['st_fewdepth']:8d} | {C['npts']/n:5.0f} {C['nsamp']/n:5.0f} {C['nmatch']/n:6.0f} {C['rhoerr']/ne:+.2f} {C['relsig']/ne:.2f}")
+        print(f"{b[0]:>2}-{b[1]:<3} {C['frames']:6d} {C['f_cand']:6d} {C['f_noncand']:9d} {C['f_track']:7d} {C['f_conf']:6d} {C['f_hazard']:8d} {C['f_alert']:7d} | {C['cand']:4d} {C['st_fit']:3d} {C['st_shape']:5d} {C['st_ground']:6d} {C['st_vert']:4d} {C['st_fewdepth']:8d} | {C['npts']/n:5.0f} {C['nsamp']/n:5.0f} {C['nmatch']/n:6.0f} {C['rhoerr']/ne:+.2f} {C['relsig']/ne:.2f} | " + ' '.join(f"{C['b_' + n]:{len(n)}d}" for _, n in BLOCKS))

@@ -86,6 +86,7 @@ struct Track {
   std::vector<const Fragment*> frame_loose;  // depth-free chains observed this frame
   AlertStateMachine alert;
   HazardGeometry geo;
+  int alert_block = 0;  // debug dump: why a hazardous track did not alert (bits, see hazards())
 
   double isolationScore() const { return (iso_behind + 1.0) / (iso_behind + iso_same + 2.0); }
   int recentHits(int window) const {
@@ -1230,12 +1231,12 @@ struct WireStage::Impl {
       int chain0 = t.frame_points.empty() ? -1 : edges->points[t.frame_points[0]].chain;
       std::fprintf(dump,
                    "T %u %d %d %d %d %.2f %.3f %.2f %d %.2f %.2f %d %.2f %d %.3f %.3f %.3f %.3f "
-                   "%.3f %.3f %.3f %.3f %.3f %d %d\n",
+                   "%.3f %.3f %.3f %.3f %.3f %d %d %d %.3f\n",
                    t.id, t.confirmed ? 1 : 0, t.observed_now ? 1 : 0, t.recentHits(5),
                    t.triangulated ? 1 : 0, t.isolationScore(), t.curve.length(), t.range_m,
                    t.geo.hazard ? 1 : 0, t.geo.distance_m, t.geo.height_m, t.geo.level, t.rel_sigma,
                    act ? 1 : 0, mid.x(), mid.y(), mid.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(),
-                   chain0, t.alert.recentHits(5));
+                   chain0, t.alert.recentHits(5), t.alert_block, confidence(t));
     }
   }
 
@@ -1297,7 +1298,22 @@ struct WireStage::Impl {
             t.confirmed && t.curve.length() >= p.min_alert_length_m &&
             sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0) &&
             (!below || t.isolationScore() >= p.min_isolation_below_camera);
-        if (t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p)) {
+        const bool active_before = t.alert.active();
+        const bool on =
+            t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p);
+        // Debug dump only: the start conditions a hazardous, not alerted track failed.
+        t.alert_block = 0;
+        if (dump && t.geo.hazard && !on && !active_before) {
+          t.alert_block |= t.confirmed ? 0 : 1;
+          t.alert_block |= t.curve.length() >= p.min_alert_length_m ? 0 : 2;
+          t.alert_block |=
+              sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0) ? 0 : 4;
+          t.alert_block |= (!below || t.isolationScore() >= p.min_isolation_below_camera) ? 0 : 8;
+          t.alert_block |= evidence >= p.min_alert_confidence ? 0 : 16;
+          t.alert_block |= t.alert.recentHits(p.alert_window) >= p.alert_start_hits ? 0 : 32;
+          t.alert_block |= t.geo.distance_m >= p.min_start_distance_m ? 0 : 64;
+        }
+        if (on) {
           const HazardGeometry& g = t.alert.reported();
           WireAlertInfo a;
           a.id = t.id;
