@@ -3,8 +3,9 @@
 # by the synth_walk binary), then runs test/ros/launch/wire_alerts.test on each: the `demo`
 # walk (a 4.6 mm head-level wire, contact at ~9.3 s) must give a head-level alert whose
 # distance decreases towards contact; 300 frames of `no_wires` must give no alert at all.
-# In ctest as tool_test_wire_alerts_e2e (both cases pass since the ground-plane depth prior
-# and frame-to-frame keyframes; they failed before). Exit status = number of failed cases.
+# Played lock-step (dataset_player ~lockstep_status): the same data flow as process_dataset,
+# independent of the machine's load (paced playback dropped frames and made it flaky). In
+# ctest as tool_test_wire_alerts_e2e. Exit status = number of failed cases.
 # Usage: bench/e2e_wire_alerts.sh [BUILD_DIR (build)]
 set -eo pipefail
 BUILD=$(cd "${1:-$(dirname "$0")/../build}" && pwd)

@@ -129,12 +129,6 @@ foreach(t ${TWV_TOOL_TESTS})
   add_test(NAME tool_${n} COMMAND ${t} ${CMAKE_BINARY_DIR})
   set_tests_properties(tool_${n} PROPERTIES TIMEOUT 600)
 endforeach()
-# The ROS end-to-end wire-alert check is flaky (session 4): the same build passed it inside a
-# full run and then failed it alone 4 times out of 5 (no head alert on demo_300 over ROS,
-# while process_dataset on the same bag gives 53 head-alert rows; once a phantom alert on
-# no_wires). Listed but not run until the ROS-path difference is found; run it by hand:
-# test/tools/test_wire_alerts_e2e.sh BUILD_DIR (or bench/e2e_wire_alerts.sh).
-set_tests_properties(tool_test_wire_alerts_e2e PROPERTIES DISABLED TRUE)
 
 # ---------------------------------------------------------------------------------------
 # Benchmarks (not tests): bench/bench_*.cpp, Google Benchmark.

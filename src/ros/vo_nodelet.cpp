@@ -5,6 +5,7 @@
 #include <tf2_eigen/tf2_eigen.h>
 
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <pluginlib/class_list_macros.hpp>
 #include <set>
@@ -164,10 +165,19 @@ void VoNodelet::onImage(const sensor_msgs::ImageConstPtr& img,
                         const sensor_msgs::CameraInfoConstPtr& info) {
   // A frame still waiting for the IMU goes first (with what has arrived): order is kept.
   flushPendingFrame();
-  // Wait for the IMU to cover this frame only while IMU data are flowing: without an IMU
-  // (or with a stalled one) frames are processed at once, visual-only.
-  const bool imu_live = params_.general.use_imu && opt_.imu_wait_s > 0.0 && imu_received_ > 0 &&
-                        (ros::WallTime::now() - last_imu_wall_).toSec() < opt_.imu_wait_s + 0.2;
+  // Wait for the IMU to cover this frame only while the IMU stream covers the frames (its
+  // newest sample reached the previous frame, within 0.1 s of data time; before any frame:
+  // samples arrived within the last 0.25 s of wall time). Judged in data time, a CPU-starved
+  // machine (late deliveries) still waits; a stopped IMU stops the waits within ~0.1 s.
+  if (img->header.stamp.toSec() < last_processed_stamp_) {  // time went back (replay loop)
+    newest_imu_cam_s_ = -1e300;
+    last_processed_stamp_ = std::numeric_limits<double>::quiet_NaN();
+  }
+  const bool imu_live =
+      params_.general.use_imu && opt_.imu_wait_s > 0.0 && imu_received_ > 0 &&
+      (std::isfinite(last_processed_stamp_)
+           ? newest_imu_cam_s_ >= last_processed_stamp_ - 0.1
+           : (ros::WallTime::now() - last_imu_wall_).toSec() < opt_.imu_wait_s + 0.2);
   if (imu_live && newest_imu_cam_s_ < img->header.stamp.toSec()) {
     pending_img_ = img;
     pending_info_ = info;
@@ -207,6 +217,10 @@ void VoNodelet::processImage(const sensor_msgs::ImageConstPtr& img,
     cam_frame_ = img->header.frame_id;
     have_T_cam_base_ = false;
   }
+
+  // Samples that arrived before the camera frame was known (the IMU often starts first) go
+  // in before this frame, as they would offline.
+  drainPendingImu();
 
   std::string err;
   twv::CameraModel cam;
@@ -249,6 +263,7 @@ void VoNodelet::processImage(const sensor_msgs::ImageConstPtr& img,
       return badInput("pipeline has no valid camera model");
   }
   ++frames_processed_;
+  last_processed_stamp_ = img->header.stamp.toSec();
   if (!r.reset_reason.empty()) {
     ++resets_;
     last_reset_reason_ = r.reset_reason;
@@ -409,23 +424,29 @@ bool VoNodelet::resolveImuRotation(const std::string& imu_frame) {
   return false;
 }
 
+bool VoNodelet::drainPendingImu() {
+  if (imu_pending_.empty()) return true;
+  if (!resolveImuRotation(imu_pending_.back()->header.frame_id)) return false;
+  NODELET_INFO("IMU -> camera rotation from %s", imu_rot_source_.c_str());
+  for (const auto& m : imu_pending_) pipeline_->addImu(twv::imuFromMsg(*m));
+  imu_pending_.clear();
+  return true;
+}
+
 void VoNodelet::onImu(const sensor_msgs::ImuConstPtr& msg) {
   ++imu_received_;
   last_imu_wall_ = ros::WallTime::now();
-  if (!resolveImuRotation(msg->header.frame_id)) {
-    // Keep the samples (gravity/bias initialisation wants them) until the rotation is known.
-    imu_pending_.push_back(msg);
-    while (imu_pending_.size() > 4000) imu_pending_.pop_front();
-    return;
-  }
-  if (!imu_pending_.empty()) {
-    NODELET_INFO("IMU -> camera rotation from %s", imu_rot_source_.c_str());
-    for (const auto& m : imu_pending_) pipeline_->addImu(twv::imuFromMsg(*m));
-    imu_pending_.clear();
-  }
-  pipeline_->addImu(twv::imuFromMsg(*msg));
   newest_imu_cam_s_ =
       std::max(newest_imu_cam_s_, msg->header.stamp.toSec() - params_.imu.time_offset_s);
+  if (!drainPendingImu() || !resolveImuRotation(msg->header.frame_id)) {
+    // Keep the samples (gravity/bias initialisation wants them) until the rotation is known:
+    // the first image (its frame_id) or the tf may still be missing. A waiting frame drains
+    // them when it is processed.
+    imu_pending_.push_back(msg);
+    while (imu_pending_.size() > 4000) imu_pending_.pop_front();
+  } else {
+    pipeline_->addImu(twv::imuFromMsg(*msg));
+  }
   if (pending_img_ && newest_imu_cam_s_ >= pending_img_->header.stamp.toSec()) flushPendingFrame();
 }
 

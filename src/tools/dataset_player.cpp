@@ -25,8 +25,10 @@
 #include <cmath>
 #include <cstring>
 #include <iostream>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
 
+#include "thin_wire_vo/TrackingStatus.h"
 #include "thin_wire_vo/dataset/dataset.h"
 
 using namespace twv;
@@ -54,6 +56,10 @@ const char* kUsage =
     "  ~latch (false)         at the end keep running with latched last image/camera_info\n"
     "                         instead of exiting\n"
     "  ~wait_for_subscriber (2.0)  s to wait for subscribers on image and imu before playing\n"
+    "  ~lockstep_status ('')  a detector's TrackingStatus topic (e.g. /thin_wire_vo/status):\n"
+    "                         after each image, wait for its status before playing on, so that\n"
+    "                         no frame is dropped and the run does not depend on timing\n"
+    "  ~lockstep_timeout_s (5.0)  s (wall) to wait for that status, then play on\n"
     "  ~image_topic, ~camera_info_topic, ~imu_topic ('')  rosbag topics to read ('' = by type)\n"
     "Services: ~pause, ~resume (std_srvs/Trigger).\n"
     "--to-bag writes /cam0/image_raw, /cam0/camera_info, /imu0 (+ /tf_static), no master needed.\n";
@@ -173,6 +179,29 @@ class Player {
   // Pacing: data time t is due at wall0_ + (t - t0_) / rate_ (+ time spent paused).
   ros::WallTime wall0_;
   double t0_ = 0.0;
+  // Lock-step: stamp of the newest status of the detector (s), written by the spinner thread.
+  std::mutex status_mutex_;
+  double status_stamp_ = -1e300;
+  void onStatus(const thin_wire_vo::TrackingStatus::ConstPtr& m) {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_stamp_ = std::max(status_stamp_, m->header.stamp.toSec());
+  }
+  // Waits (wall time, pausing the pacing clock) until the detector answered the frame of
+  // stamp t; false on timeout.
+  bool waitForStatus(double t, double timeout_s) {
+    const ros::WallTime w0 = ros::WallTime::now();
+    bool ok = false;
+    while (ros::ok()) {
+      {
+        std::lock_guard<std::mutex> lock(status_mutex_);
+        ok = status_stamp_ >= t - 1e-9;
+      }
+      if (ok || (ros::WallTime::now() - w0).toSec() > timeout_s) break;
+      ros::WallDuration(0.001).sleep();
+    }
+    wall0_ += ros::WallTime::now() - w0;  // waiting does not count as playing time
+    return ok;
+  }
 };
 
 bool Player::waitUntil(double t) {
@@ -213,6 +242,10 @@ int Player::run(const std::string& input_arg) {
   pnh_.param("publish_tf", publish_tf, true);
   pnh_.param("latch", latch, false);
   pnh_.param("wait_for_subscriber", wait_sub, 2.0);
+  std::string lockstep_status;
+  double lockstep_timeout = 5.0;
+  pnh_.param("lockstep_status", lockstep_status, std::string());
+  pnh_.param("lockstep_timeout_s", lockstep_timeout, 5.0);
   DatasetOptions o;
   pnh_.param("image_topic", o.image_topic, std::string());
   pnh_.param("camera_info_topic", o.camera_info_topic, std::string());
@@ -243,7 +276,10 @@ int Player::run(const std::string& input_arg) {
   if (publish_clock_) clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
   ros::ServiceServer s_pause = pnh_.advertiseService("pause", &Player::pause, this);
   ros::ServiceServer s_resume = pnh_.advertiseService("resume", &Player::resume, this);
-  ros::AsyncSpinner spinner(1);  // services while the main thread plays
+  ros::Subscriber status_sub;
+  if (!lockstep_status.empty())
+    status_sub = nh_.subscribe(lockstep_status, 10, &Player::onStatus, this);
+  ros::AsyncSpinner spinner(1);  // services (and lock-step statuses) while the main thread plays
   spinner.start();
 
   const std::string cam_frame = frame_id.empty() ? reader->imageFrameId() : frame_id;
@@ -270,13 +306,14 @@ int Player::run(const std::string& input_arg) {
   // Wait for the detector's image (and, if published, IMU) subscriptions so that the first
   // messages are not lost; a detector without IMU just costs the timeout.
   while (ros::ok() && ros::WallTime::now() < wait_end &&
-         (cam_pub_.getNumSubscribers() == 0 || (use_imu && imu_pub_.getNumSubscribers() == 0)))
+         (cam_pub_.getNumSubscribers() == 0 || (use_imu && imu_pub_.getNumSubscribers() == 0) ||
+          (status_sub && status_sub.getNumPublishers() == 0)))
     ros::WallDuration(0.02).sleep();
 
   const double t_begin = reader->startTime() + start;
   const double t_stop = duration > 0 ? t_begin + duration : std::numeric_limits<double>::infinity();
   double loop_offset = 0.0;  // s added to stamps in later loops so time keeps increasing
-  int frames = 0, loops = 0;
+  int frames = 0, loops = 0, lockstep_timeouts = 0;
   DatasetEvent ev;
   bool first = true;
   while (ros::ok()) {
@@ -334,6 +371,11 @@ int Player::run(const std::string& input_arg) {
         sensor_msgs::CameraInfoPtr ci(new sensor_msgs::CameraInfo(toCameraInfo(cam, im->header)));
         cam_pub_.publish(im, ci);
         ++frames;
+        if (status_sub && !waitForStatus(t, lockstep_timeout)) {
+          ++lockstep_timeouts;
+          ROS_WARN_THROTTLE(5.0, "dataset_player: no status from %s for frame %.3f within %.1f s",
+                            lockstep_status.c_str(), t, lockstep_timeout);
+        }
       }
     }
     if (!reader->error().empty()) ROS_ERROR("dataset_player: %s", reader->error().c_str());
@@ -347,6 +389,9 @@ int Player::run(const std::string& input_arg) {
       "dataset_player: played %d frames (%d loops), %d IMU samples; skipped %d missing, %d "
       "corrupt, %d bad-encoding frames",
       frames, loops, st.imu_samples, st.frames_missing, st.frames_corrupt, st.frames_bad_encoding);
+  if (status_sub)
+    ROS_INFO("dataset_player: lock-step on %s, %d frames without a status in time",
+             lockstep_status.c_str(), lockstep_timeouts);
   if (latch && ros::ok()) {
     ROS_INFO("dataset_player: end of data, latching (Ctrl-C to quit)");
     ros::waitForShutdown();

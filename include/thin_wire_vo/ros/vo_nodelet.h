@@ -23,6 +23,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -69,6 +70,8 @@ class VoNodelet : public nodelet::Nodelet {
 
   void badInput(const std::string& why);
   bool resolveImuRotation(const std::string& imu_frame);
+  // Feeds the samples held while the IMU -> camera rotation was unknown, once it is known.
+  bool drainPendingImu();
   // T_cam_base for odometry/tf; false (and a throttled warning) while tf does not have it.
   bool cameraToBase(Eigen::Isometry3d* T_cam_base, std::string* child_frame);
   void publishOutputs(const twv::FrameResult& r, const sensor_msgs::Image& img,
@@ -111,6 +114,7 @@ class VoNodelet : public nodelet::Nodelet {
   ros::WallTime last_imu_wall_;
   uint64_t imu_received_ = 0;
   double newest_imu_cam_s_ = -1e300;  // newest IMU stamp received, in camera time (s)
+  double last_processed_stamp_ = std::numeric_limits<double>::quiet_NaN();  // s, image stamp
   // A frame waiting (at most imu_wait_s) for the IMU to cover its stamp.
   sensor_msgs::ImageConstPtr pending_img_;
   sensor_msgs::CameraInfoConstPtr pending_info_;
