@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # dataset_player: --to-bag conversion of generated folders (checked with the Python rosbag
 # API), bad input, and live playback on a private roscore: image/camera_info/imu/clock
-# with the original stamps, ~scale, ~pause/~resume, exit at the end.
+# with the original stamps, ~scale, ~pause/~resume, ~lockstep_status, exit at the end.
 # usage: test_dataset_player.sh BUILD_DIR
 set -uo pipefail
 BUILD=${1:?usage: test_dataset_player.sh BUILD_DIR}
@@ -134,6 +134,64 @@ play_and_check "play" "$TMP/data/euroc" 1 320
 play_and_check "play_scaled" "$TMP/data/euroc" 0 160 _scale:=0.5 _rate:=4
 # (_param:= values stay on the master after a run: reset scale explicitly)
 play_and_check "play_bag" "$TMP/e.bag" 0 320 _rate:=4 _scale:=1.0
+
+# Lock-step: a fake detector answers each image with a TrackingStatus 0.15 s later; at rate 0
+# the player must wait for each answer (never two frames unanswered), deliver all 22 frames
+# and report no timeout. Nobody answering: each frame times out and the player still ends.
+cat > "$TMP/answer.py" <<'EOF2'
+import sys, time, threading, rospy
+from sensor_msgs.msg import Image
+from thin_wire_vo.msg import TrackingStatus
+out = sys.argv[1]
+rospy.init_node("fake_detector", anonymous=True)
+pub = rospy.Publisher("/fake/status", TrackingStatus, queue_size=10)
+got, answered, worst = [], [0], [0]
+lock = threading.Lock()
+def on_img(m):
+    with lock:
+        got.append(m.header.stamp)
+        worst[0] = max(worst[0], len(got) - answered[0])
+rospy.Subscriber("/image", Image, on_img, queue_size=100)
+t_end = time.time() + 40
+while time.time() < t_end and not rospy.is_shutdown():
+    with lock:
+        todo = got[answered[0]:]
+    for st in todo:
+        time.sleep(0.15)
+        s = TrackingStatus()
+        s.header.stamp = st
+        pub.publish(s)
+        with lock:
+            answered[0] += 1
+    if len(got) >= 22 and answered[0] == len(got):
+        break
+    time.sleep(0.01)
+open(out, "w").write("%d %d\n" % (len(got), worst[0]))
+EOF2
+/usr/bin/python3 "$TMP/answer.py" "$TMP/res_lock" > "$TMP/answer.log" 2>&1 &
+apid=$!
+sleep 1.5
+t0=$(date +%s.%N)
+timeout 60 "$DP" "$TMP/data/euroc" _wait_for_subscriber:=3 _rate:=0 _lockstep_status:=/fake/status \
+  _lockstep_timeout_s:=3.0 > "$TMP/player_lock.log" 2>&1
+prc=$?
+t1=$(date +%s.%N)
+wait $apid
+read -r n worst < "$TMP/res_lock" 2>/dev/null
+if [ $prc -eq 0 ] && [ "${n:-0}" -eq 22 ] && [ "${worst:-9}" -le 1 ] &&
+   grep -q "0 frames without a status in time" "$TMP/player_lock.log" &&
+   /usr/bin/python3 -c "import sys; sys.exit(0 if $t1 - $t0 > 22 * 0.15 else 1)"; then
+  ok "lock-step: 22 frames, at most $worst unanswered, waited for each status ($(/usr/bin/python3 -c "print('%.1f' % ($t1 - $t0))") s)"
+else
+  bad "lock-step: exit $prc, frames ${n:-?}, unanswered ${worst:-?}: $(tail -2 "$TMP/player_lock.log")"
+fi
+timeout 60 "$DP" "$TMP/data/euroc" _wait_for_subscriber:=1 _rate:=0 _lockstep_status:=/nobody/status \
+  _lockstep_timeout_s:=0.05 > "$TMP/player_lock2.log" 2>&1
+prc=$?
+[ $prc -eq 0 ] && grep -q "22 frames without a status in time" "$TMP/player_lock2.log" &&
+  ok "lock-step without answers: every frame timed out, player ended" ||
+  bad "lock-step without answers: exit $prc: $(tail -2 "$TMP/player_lock2.log")"
+rosparam delete /dataset_player > /dev/null 2>&1 || true
 
 # Bad live input: missing path -> one FATAL line, non-zero, no hang.
 timeout 20 "$DP" "$TMP/nope" > "$TMP/bad.log" 2>&1
