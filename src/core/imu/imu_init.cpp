@@ -130,9 +130,14 @@ bool ImuInitializer::update(const ImuBuffer& buf, GravityInit* out) {
     result_.t_imu = w.t1_imu;
     result_.up_imu = w.mean_accel.normalized();
     result_.gyro_bias = w.mean_gyro;
-    // Per-axis sigma of a mean of n samples (the spread also contains any residual sway).
+    // Per-axis sigma of a mean of n samples: the white noise measured in the window (per
+    // axis; at least the configured one) over sqrt(n), or the residual sway of the block means,
+    // whichever is larger. (The configured noise alone made a noisy MEMS gyro's bias look
+    // 6x better known than it was, so that neither the tracking prior nor the visual bias
+    // updates allowed for its error.)
+    const double sample_sigma = std::max(p_.gyro_noise_radps, w.gyro_std_radps / std::sqrt(3.0));
     result_.gyro_bias_sigma_radps = std::max(w.gyro_block_std_radps / std::sqrt(3.0 * w.blocks),
-                                             p_.gyro_noise_radps / std::sqrt(1.0 * w.n));
+                                             sample_sigma / std::sqrt(1.0 * w.n));
     result_.accel_norm_mps2 = w.mean_accel.norm();
     if (out) *out = result_;
     return true;

@@ -84,6 +84,10 @@ TEST(ImuInit, HeavyWhiteNoiseIsStillNotMotion) {
     // Mean of 200 samples: 0.05 m/s^2 per axis -> 0.3 deg, 0.005 rad/s per axis.
     EXPECT_LT(angleDeg(g.up_imu, up_true), 1.0) << seed;
     EXPECT_LT((g.gyro_bias - n.gyro_bias).norm(), 0.02) << seed;
+    // The reported per-axis sigma is that of the mean: the measured white noise over sqrt(n)
+    // (0.07 / sqrt(200) = 0.005 rad/s), not the configured gyro_noise_radps (0.01 / sqrt(200)
+    // = 7e-4, six times too optimistic for this sensor).
+    EXPECT_NEAR(g.gyro_bias_sigma_radps, 0.005, 0.001) << seed;
   }
   // The same noise while walking is not still.
   ImuParams p;
