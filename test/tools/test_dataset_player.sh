@@ -168,12 +168,13 @@ while time.time() < t_end and not rospy.is_shutdown():
     time.sleep(0.01)
 open(out, "w").write("%d %d\n" % (len(got), worst[0]))
 EOF2
+ros_env  # the fake detector imports thin_wire_vo.msg from the build
 /usr/bin/python3 "$TMP/answer.py" "$TMP/res_lock" > "$TMP/answer.log" 2>&1 &
 apid=$!
 sleep 1.5
 t0=$(date +%s.%N)
 timeout 60 "$DP" "$TMP/data/euroc" _wait_for_subscriber:=3 _rate:=0 _lockstep_status:=/fake/status \
-  _lockstep_timeout_s:=3.0 > "$TMP/player_lock.log" 2>&1
+  _lockstep_timeout_s:=1.0 > "$TMP/player_lock.log" 2>&1
 prc=$?
 t1=$(date +%s.%N)
 wait $apid
@@ -183,7 +184,7 @@ if [ $prc -eq 0 ] && [ "${n:-0}" -eq 22 ] && [ "${worst:-9}" -le 1 ] &&
    /usr/bin/python3 -c "import sys; sys.exit(0 if $t1 - $t0 > 22 * 0.15 else 1)"; then
   ok "lock-step: 22 frames, at most $worst unanswered, waited for each status ($(/usr/bin/python3 -c "print('%.1f' % ($t1 - $t0))") s)"
 else
-  bad "lock-step: exit $prc, frames ${n:-?}, unanswered ${worst:-?}: $(tail -2 "$TMP/player_lock.log")"
+  bad "lock-step: exit $prc, frames ${n:-?}, unanswered ${worst:-?}: $(tail -2 "$TMP/player_lock.log") | fake detector: $(tail -2 "$TMP/answer.log")"
 fi
 timeout 60 "$DP" "$TMP/data/euroc" _wait_for_subscriber:=1 _rate:=0 _lockstep_status:=/nobody/status \
   _lockstep_timeout_s:=0.05 > "$TMP/player_lock2.log" 2>&1
