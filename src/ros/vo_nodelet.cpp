@@ -127,7 +127,7 @@ void VoNodelet::onInit() {
       nh.createTimer(ros::Duration(0.5), [this](const ros::TimerEvent&) { diag_->update(); });
   // One-shot, re-armed per waiting frame; on the same single-threaded queue as the callbacks.
   pending_timer_ = nh.createWallTimer(
-      ros::WallDuration(std::max(1e-3, opt_.imu_wait_s)),
+      ros::WallDuration(std::max(1e-3, opt_.imu_wait_s)),  // (unused when imu_wait_s is 0)
       [this](const ros::WallTimerEvent&) {
         if (pending_img_) ++frames_imu_wait_timeout_;
         flushPendingFrame();
@@ -182,8 +182,7 @@ void VoNodelet::onImage(const sensor_msgs::ImageConstPtr& img,
     pending_img_ = img;
     pending_info_ = info;
     ++frames_waited_imu_;
-    pending_timer_.stop();
-    pending_timer_.setPeriod(ros::WallDuration(opt_.imu_wait_s));
+    pending_timer_.stop();  // (re)start the one-shot: it fires imu_wait_s from now
     pending_timer_.start();
     return;
   }

@@ -216,9 +216,7 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     if (tn - last_still_update_imu_ >= ip_.still_window_s &&
         imuWindowStats(buf_, tn - ip_.still_window_s, tn, ip_.still_block_s, &w) &&
         isStill(w, ip_, ip_.still_window_s)) {
-      // Per-axis sample noise as measured (vibration included), at least the configured one.
-      bias_.updateStill(w.mean_gyro, w.n,
-                        std::max(ip_.gyro_noise_radps, w.gyro_std_radps / std::sqrt(3.0)));
+      bias_.updateStill(w.mean_gyro, w.n, gyroSampleSigma(w, ip_));
       last_still_update_imu_ = tn;
     }
   }

@@ -89,6 +89,10 @@ bool imuWindowStats(const ImuBuffer& buf, double t0_imu, double t1_imu, double b
   return true;
 }
 
+double gyroSampleSigma(const ImuWindowStats& w, const ImuParams& p) {
+  return std::max(p.gyro_noise_radps, w.gyro_std_radps / std::sqrt(3.0));
+}
+
 bool isStill(const ImuWindowStats& w, const ImuParams& p, double window_s) {
   if (w.n < 10 || w.saturated > 0 || w.max_gap_s > p.gap_threshold_s) return false;
   if (w.t1_imu - w.t0_imu < 0.8 * window_s) return false;
@@ -135,9 +139,8 @@ bool ImuInitializer::update(const ImuBuffer& buf, GravityInit* out) {
     // whichever is larger. (The configured noise alone made a noisy MEMS gyro's bias look
     // 6x better known than it was, so that neither the tracking prior nor the visual bias
     // updates allowed for its error.)
-    const double sample_sigma = std::max(p_.gyro_noise_radps, w.gyro_std_radps / std::sqrt(3.0));
     result_.gyro_bias_sigma_radps = std::max(w.gyro_block_std_radps / std::sqrt(3.0 * w.blocks),
-                                             sample_sigma / std::sqrt(1.0 * w.n));
+                                             gyroSampleSigma(w, p_) / std::sqrt(1.0 * w.n));
     result_.accel_norm_mps2 = w.mean_accel.norm();
     if (out) *out = result_;
     return true;

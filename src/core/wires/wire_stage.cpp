@@ -1294,21 +1294,21 @@ struct WireStage::Impl {
         // have shown background behind it (without, it is as likely a line on a surface).
         const double cam_h = in->T_odom_cam.translation().z() - ground_z;
         const bool below = t.geo.hazard && t.geo.height_m < cam_h;
-        const bool alertable =
-            t.confirmed && t.curve.length() >= p.min_alert_length_m &&
-            sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0) &&
-            (!below || t.isolationScore() >= p.min_isolation_below_camera);
+        const bool long_enough = t.curve.length() >= p.min_alert_length_m;
+        const bool crossing = sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0);
+        const bool background_ok = !below || t.isolationScore() >= p.min_isolation_below_camera;
+        const bool alertable = t.confirmed && long_enough && crossing && background_ok;
         const bool active_before = t.alert.active();
         const bool on =
             t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p);
-        // Debug dump only: the start conditions a hazardous, not alerted track failed.
+        // Debug dump only: the start conditions a hazardous, not alerted track failed (the
+        // last three are AlertStateMachine::update's own).
         t.alert_block = 0;
         if (dump && t.geo.hazard && !on && !active_before) {
           t.alert_block |= t.confirmed ? 0 : 1;
-          t.alert_block |= t.curve.length() >= p.min_alert_length_m ? 0 : 2;
-          t.alert_block |=
-              sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0) ? 0 : 4;
-          t.alert_block |= (!below || t.isolationScore() >= p.min_isolation_below_camera) ? 0 : 8;
+          t.alert_block |= long_enough ? 0 : 2;
+          t.alert_block |= crossing ? 0 : 4;
+          t.alert_block |= background_ok ? 0 : 8;
           t.alert_block |= evidence >= p.min_alert_confidence ? 0 : 16;
           t.alert_block |= t.alert.recentHits(p.alert_window) >= p.alert_start_hits ? 0 : 32;
           t.alert_block |= t.geo.distance_m >= p.min_start_distance_m ? 0 : 64;

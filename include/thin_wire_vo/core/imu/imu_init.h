@@ -36,6 +36,10 @@ bool imuWindowStats(const ImuBuffer& buf, double t0_imu, double t1_imu, double b
 // |mean accel| near gravity, no saturation, no gap, and the window actually covered (>= 80 %).
 bool isStill(const ImuWindowStats& w, const ImuParams& p, double window_s);
 
+// Per-axis gyro sample noise of a still window (rad/s): as measured (vibration included), at
+// least the configured imu/gyro_noise_radps.
+double gyroSampleSigma(const ImuWindowStats& w, const ImuParams& p);
+
 struct GravityInit {
   bool ok = false;
   bool from_still = false;  // true: bias and gravity from a still period; false: moving init
