@@ -119,6 +119,11 @@ imu:
   gravity_mps2: 9.80665  # m/s^2, magnitude of gravity
   gravity_track_s: 30  # s, time constant of the accelerometer correction of the gyro-tracked up direction; odom tilt follows it every frame (0: odom fixed at the initial alignment)
   gravity_track_aided_s: 10  # s, time constant of that correction while the IMU scale is valid: the linear acceleration (visual acceleration x scale, plus the lever arm) is removed from the specific force first, so a short time constant can cancel the gyro drift (0: never aided)
+  gravity_kalman: true  # track up and the gyro bias with a Kalman filter whose accelerometer tilt measurements also correct the horizontal gyro bias (the time constants above then only switch corrections on)
+  gravity_corr_s: 0.25  # s, correlation time of walking accelerations: the plain tilt measurement's noise (measured online) is inflated by this over the frame interval
+  gravity_aided_span_s: 0.5  # s, window of the aided tilt measurement: the IMU's velocity change over it minus the visual one (per-frame visual accelerations are too noisy to weigh one by one)
+  gravity_noise_avg_s: 2  # s, averaging time of the measured tilt-residual variance
+  gravity_noise_floor: 0.01  # rad, floor of one frame's tilt measurement noise
   init_timeout_s: 3  # s of IMU data without a still period before gravity is initialised while moving
   gyro_bias_sigma_radps: 0.02  # rad/s, prior sigma of the gyro bias when initialised while moving
   gyro_bias_walk_radps_sqrts: 0.0002  # rad/s/sqrt(s), gyro bias random walk of the bias tracker

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "thin_wire_vo/core/common/lie.h"
 
@@ -15,6 +16,10 @@ constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kNoGravityMaxTiltDeg = 30.0;
 // A still-looking IMU window is not used for the bias while vision sees the camera turn.
 constexpr double kStillMaxVisualRateRadps = 0.02;
+// Starting per-axis variances of the tilt measurements, until measured: walking accelerations
+// of ~1.5 m/s^2 rms (plain), ~0.5 m/s^2 of visual-acceleration error (aided), over g.
+constexpr double kInitVarPlain = 0.15 * 0.15;
+constexpr double kInitVarAided = 0.05 * 0.05;
 
 }  // namespace
 
@@ -101,6 +106,14 @@ bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
   tiltOdomToUp(up_vis);
   up_imu_ = up_imu.normalized();
   attitude_ok_ = true;
+  {
+    // Still: up from the averaged accelerometer, good to a fraction of a degree; moving: the
+    // mean walking acceleration over the window tilts it by a few degrees.
+    const double s0 = (g.from_still ? 0.5 : 3.0) * M_PI / 180.0;
+    P_up_.setZero();
+    P_up_.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * s0 * s0;
+    P_up_.bottomRightCorner<3, 3>() = bias_.covariance();
+  }
   have_c_ = false;
   st_.gravity_known = true;
   st_.gravity_from_still = g.from_still;
@@ -110,9 +123,56 @@ bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
   return true;
 }
 
+void ImuFusion::propagateUpCov(const ImuDelta& d) {
+  typedef Eigen::Matrix<double, 6, 6> Mat6;
+  // Fold the bias tracker's own work since the last frame into the joint covariance: its
+  // random walk adds noise (cross terms unchanged); its still/visual updates shrink the bias
+  // covariance from the predicted Pb to Pn, which maps the cross terms by Pb^-1 Pn (exact
+  // for a measurement of the bias alone; keeps P positive definite).
+  const double dt = d.dt_s;
+  const double q_b = ip_.gyro_bias_walk_radps_sqrts * ip_.gyro_bias_walk_radps_sqrts * dt;
+  const Eigen::Matrix3d Pb = P_up_.bottomRightCorner<3, 3>() + Eigen::Matrix3d::Identity() * q_b;
+  const Eigen::Matrix3d Pn = bias_.covariance();
+  const Eigen::Matrix3d C = P_up_.topRightCorner<3, 3>() * Pb.inverse() * Pn;
+  P_up_.topRightCorner<3, 3>() = C;
+  P_up_.bottomLeftCorner<3, 3>() = C.transpose();
+  P_up_.bottomRightCorner<3, 3>() = Pn;
+  // phi1 = dR^T phi0 + J_R_bg * (bias error): the bias error integrates into the tilt.
+  Mat6 F = Mat6::Identity();
+  F.topLeftCorner<3, 3>() = d.dR.transpose();
+  F.topRightCorner<3, 3>() = d.J_R_bg;
+  P_up_ = F * P_up_ * F.transpose();
+  // Gyro white noise: per-sample variance x sample period x interval.
+  const double ts = d.samples > 1 ? dt / (d.samples - 1) : dt;
+  P_up_.topLeftCorner<3, 3>() +=
+      Eigen::Matrix3d::Identity() * ip_.gyro_noise_radps * ip_.gyro_noise_radps * ts * dt;
+  P_up_ = 0.5 * (P_up_ + P_up_.transpose());
+  bias_.set(bias_.bias(), P_up_.bottomRightCorner<3, 3>());
+}
+
+void ImuFusion::correctUp(const Eigen::Vector3d& z, double var) {
+  typedef Eigen::Matrix<double, 6, 6> Mat6;
+  const Eigen::Vector3d u = up_imu_;
+  Eigen::Vector3d r = z - u;
+  r -= r.dot(u) * u;  // the magnitude carries no tilt
+  Eigen::Matrix<double, 3, 6> H = Eigen::Matrix<double, 3, 6>::Zero();
+  H.leftCols<3>() = skew(u);
+  const Eigen::Matrix3d S = H * P_up_ * H.transpose() + Eigen::Matrix3d::Identity() * var;
+  const Eigen::Matrix3d S_inv = S.inverse();
+  if (!r.allFinite() || r.dot(S_inv * r) > 13.8) return;  // 2-dof gate at 99.9 %
+  const Eigen::Matrix<double, 6, 3> K = P_up_ * H.transpose() * S_inv;
+  const Eigen::Matrix<double, 6, 1> dx = K * r;
+  up_imu_ = (u + u.cross(dx.head<3>())).normalized();
+  const Mat6 IKH = Mat6::Identity() - K * H;
+  P_up_ = IKH * P_up_ * IKH.transpose() + var * K * K.transpose();
+  P_up_ = 0.5 * (P_up_ + P_up_.transpose());
+  bias_.set(bias_.bias() + dx.tail<3>(), P_up_.bottomRightCorner<3, 3>());
+}
+
 void ImuFusion::trackUp(const ImuDelta& d, bool skip_accel) {
   // Gyro: "up" (fixed in the world) seen from the IMU frame at the end of the interval.
   up_imu_ = (d.dR.transpose() * up_imu_).normalized();
+  if (ip_.gravity_kalman) propagateUpCov(d);
   if (skip_accel) return;
   if (!(ip_.gravity_track_s > 0.0) || !(d.dt_s > 0.0) || d.accel_saturated > 0) return;
   // Accelerometer: the mean specific force points up on average (walking accelerations
@@ -123,8 +183,60 @@ void ImuFusion::trackUp(const ImuDelta& d, bool skip_accel) {
   const double fn = f.norm();
   if (!(fn > 0.5 * ip_.gravity_mps2) || !(fn < 1.5 * ip_.gravity_mps2)) return;
   const double e = (fn - ip_.gravity_mps2) / 2.0;
+  if (ip_.gravity_kalman) {
+    // Walking accelerations: the residual's measured variance, inflated for their
+    // correlation over gravity_corr_s (frames within it are not independent).
+    const Eigen::Vector3d z = f / fn;
+    Eigen::Vector3d r = z - up_imu_;
+    r -= r.dot(up_imu_) * up_imu_;
+    const double a = std::min(1.0, d.dt_s / std::max(1e-3, ip_.gravity_noise_avg_s));
+    var_plain_ += a * (0.5 * r.squaredNorm() - var_plain_);
+    const double floor2 = ip_.gravity_noise_floor * ip_.gravity_noise_floor;
+    const double corr = std::max(1.0, ip_.gravity_corr_s / d.dt_s);
+    correctUp(z, std::max(var_plain_, floor2) * corr * (1.0 + e * e));
+    return;
+  }
   const double k = std::min(1.0, d.dt_s / ip_.gravity_track_s / (1.0 + e * e));
   up_imu_ = (up_imu_ + k * (f / fn - up_imu_)).normalized();
+}
+
+void ImuFusion::aidUpWindow(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu) {
+  const double s = st_.imu_scale.scale_long;
+  const int n = static_cast<int>(aid_hist_.size());
+  if (n < 5 || !(s > 0.0) || !std::isfinite(s) || !(d.dt_s > 0.0)) return;
+  // Visual IMU velocities from positions two frames apart, centred on the middle frame: at
+  // frames k-1 (k = newest) and j-1, with t[k-1] - t[j-1] >= the span.
+  const int k = n - 1;
+  int j = -1;
+  for (int i = k - 1; i >= 2; --i) {
+    if (aid_hist_[k - 1].t - aid_hist_[i - 1].t >= ip_.gravity_aided_span_s) {
+      j = i;
+      break;
+    }
+  }
+  if (j < 0) return;
+  auto vel = [&](int i) {
+    const AidFrame& a = aid_hist_[i - 2];
+    const AidFrame& b = aid_hist_[i];
+    return Eigen::Vector3d((s * (b.c_odom_vis - a.c_odom_vis) + b.lever_odom_m - a.lever_odom_m) /
+                           (b.t - a.t));
+  };
+  Eigen::Vector3d dv_imu = Eigen::Vector3d::Zero();  // over (t[j-1], t[k-1]]
+  for (int i = j; i <= k - 1; ++i) dv_imu += aid_hist_[i].dv_imu_odom;
+  if (!dv_imu.allFinite()) return;
+  const double T = aid_hist_[k - 1].t - aid_hist_[j - 1].t;
+  // v1 = v0 + g T + sum R dv: the IMU's velocity change minus the visual one is -g T = up |g| T,
+  // in odom as the filter now has it; its tilt from odom z is the filter's tilt error.
+  const Eigen::Vector3d m_odom = (dv_imu - (vel(k) - vel(j))) / (T * ip_.gravity_mps2);
+  const Eigen::Vector3d z = R_odom_imu.transpose() * m_odom;
+  Eigen::Vector3d r = z - up_imu_;
+  r -= r.dot(up_imu_) * up_imu_;
+  const double a = std::min(1.0, d.dt_s / std::max(1e-3, ip_.gravity_noise_avg_s));
+  var_aided_ += a * (0.5 * r.squaredNorm() - var_aided_);
+  const double floor2 = ip_.gravity_noise_floor * ip_.gravity_noise_floor;
+  // Consecutive windows share all but one frame: one independent measurement per span.
+  const double corr = std::max(1.0, T / d.dt_s);
+  correctUp(z, std::max(var_aided_, floor2) * corr);
 }
 
 void ImuFusion::aidUp(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu) {
@@ -239,6 +351,8 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
       // IMU gap: carry "up" with the visual rotation.
       const Eigen::Matrix3d R_vis = T_vis_cam_prev_.linear().transpose() * T_vis_cam.linear();
       up_imu_ = (R_ci.transpose() * R_vis.transpose() * R_ci * up_imu_).normalized();
+      P_up_.topLeftCorner<3, 3>() += Eigen::Matrix3d::Identity() * ip_.visual_rotation_sigma_rad *
+                                     ip_.visual_rotation_sigma_rad;
     } else {
       attitude_ok_ = false;  // neither IMU nor vision: keep R_odom_vis as it is
     }
@@ -259,9 +373,19 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     have_c_ = true;
     st_.camera_odom_vis = c_odom_;
     const Eigen::Matrix3d R_odom_cam = st_.R_odom_vis * T_vis_cam.linear();
-    aid_hist_.push_back({t, c_odom_, R_odom_cam * T_cam_imu_.translation()});
-    if (aid_hist_.size() > 3) aid_hist_.erase(aid_hist_.begin());
-    if (aided && tracked_up) aidUp(d, R_odom_cam * R_ci);
+    Eigen::Vector3d dv_odom = Eigen::Vector3d::Constant(kNan);
+    if (prev_ok_ && have_interval && d.valid() && d.accel_saturated == 0)
+      dv_odom = st_.R_odom_vis * T_vis_cam_prev_.linear() * R_ci * d.dv;
+    aid_hist_.push_back({t, c_odom_, R_odom_cam * T_cam_imu_.translation(), dv_odom});
+    // The plain filter needs 3 frames; the Kalman window its span plus two frames.
+    const double keep_s = ip_.gravity_kalman ? ip_.gravity_aided_span_s + 0.2 : 0.0;
+    while (aid_hist_.size() > 3 && aid_hist_[1].t < t - keep_s) aid_hist_.erase(aid_hist_.begin());
+    if (aided && tracked_up) {
+      if (ip_.gravity_kalman)
+        aidUpWindow(d, R_odom_cam * R_ci);
+      else
+        aidUp(d, R_odom_cam * R_ci);
+    }
   } else {
     aid_hist_.clear();
   }
@@ -306,6 +430,17 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
   }
   chooseScale();
 
+  // TWV_UP_DEBUG: one line per frame on stderr (t, up in the camera frame, gyro bias, tilt
+  // sigma deg, measured plain/aided noise rad, aided, tracked) for offline analysis.
+  static const bool dbg = std::getenv("TWV_UP_DEBUG") != nullptr;
+  if (dbg && st_.gravity_known) {
+    const Eigen::Vector3d uc = R_ci * up_imu_;
+    const Eigen::Vector3d b = gyroBias();
+    std::fprintf(stderr, "UPDBG %.4f %.6f %.6f %.6f %.6f %.6f %.6f %.3f %.4f %.4f %d %d\n", t,
+                 uc.x(), uc.y(), uc.z(), b.x(), b.y(), b.z(),
+                 std::sqrt(P_up_.topLeftCorner<3, 3>().trace() / 3.0) * 180.0 / M_PI,
+                 std::sqrt(var_plain_), std::sqrt(var_aided_), aided ? 1 : 0, tracked_up ? 1 : 0);
+  }
   st_.gyro_bias_radps = gyroBias();
   st_.gyro_bias_sigma_radps = bias_.initialised() ? bias_.sigma() : 0.0;
   st_.buffer = buf_.stats();
@@ -410,6 +545,9 @@ void ImuFusion::reset() {
   t_last_imu_seen_cam_ = -1e300;
   up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
   attitude_ok_ = have_c_ = false;
+  P_up_.setZero();
+  var_plain_ = kInitVarPlain;
+  var_aided_ = kInitVarAided;
   aid_hist_.clear();
 }
 

@@ -196,6 +196,12 @@ void GyroBiasTracker::init(const Eigen::Vector3d& bias, double sigma) {
   init_ = true;
 }
 
+void GyroBiasTracker::set(const Eigen::Vector3d& bias, const Eigen::Matrix3d& P) {
+  if (!bias.allFinite() || !P.allFinite()) return;
+  bias_ = bias;
+  P_ = 0.5 * (P + P.transpose());
+}
+
 void GyroBiasTracker::propagate(double dt_s) {
   if (!(dt_s > 0.0)) return;
   const double q = p_.gyro_bias_walk_radps_sqrts * p_.gyro_bias_walk_radps_sqrts * dt_s;

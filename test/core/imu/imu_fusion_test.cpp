@@ -223,11 +223,13 @@ TEST(ImuFusion, WalkWithImu) {
   EXPECT_EQ(fr.imu_samples_dropped, 0);
 }
 
-// A gyro bias change (0.24 deg/s) after the still initialisation that the bias tracker is not
-// allowed to follow: "up" drifts with the gyro. Once the scale is valid, the accelerometer with
-// the visual linear acceleration removed pulls it back within gravity_track_aided_s; the plain
-// correction (30 s, which must not follow walking accelerations) leaves degrees.
-TEST(ImuFusion, AidedGravityCancelsGyroDrift) {
+// A gyro bias change (0.24 deg/s) after the still initialisation that the bias tracker's still
+// and visual updates cannot see: "up" drifts with the gyro. The gravity Kalman filter's
+// accelerometer tilt measurements (aided: with the visual linear acceleration removed) also
+// estimate the horizontal bias, so the tilt stays within a degree and the bias is learned;
+// the complementary filter (30 s, which must not follow walking accelerations) lags by
+// rate x time constant, degrees, and never learns the bias.
+TEST(ImuFusion, GravityFilterLearnsGyroBiasChange) {
   Sim s = defaultSim();
   s.gyro_bias_step_radps = Eigen::Vector3d(0.003, -0.002, 0.002);  // 0.24 deg/s
   s.gyro_bias_step_t = 3.0;
@@ -235,12 +237,11 @@ TEST(ImuFusion, AidedGravityCancelsGyroDrift) {
   s.noise.accel_bias.setZero();
   ImuFusionOptions o = options();
   o.track_bias_visual = false;
-  double worst[2] = {0, 0};
-  for (int aided = 0; aided < 2; ++aided) {
+  double worst[2] = {0, 0}, bias_err[2] = {0, 0};
+  for (int kalman = 0; kalman < 2; ++kalman) {
     ImuParams ip;
-    // Steady lag of a first-order filter behind a constant drift rate: rate x time constant,
-    // 0.0041 rad/s x 2 s = 0.5 deg.
-    ip.gravity_track_aided_s = aided ? 2.0 : 0.0;
+    ip.gravity_kalman = kalman != 0;
+    if (!kalman) ip.gravity_track_aided_s = 0.0;  // plain complementary filter
     ImuFusion f(ip, GroundParams(), o);
     const auto r = run(s, &f);
     for (const auto& fr : r) {
@@ -250,17 +251,30 @@ TEST(ImuFusion, AidedGravityCancelsGyroDrift) {
           fr.st.R_odom_vis * fr.T_w_vis.linear().transpose() * fr.T_w_cam.linear();
       const double e = angleDeg(R_odom_cam.transpose() * Eigen::Vector3d::UnitZ(),
                                 fr.T_w_cam.linear().transpose() * Eigen::Vector3d::UnitZ());
-      worst[aided] = std::max(worst[aided], e);
+      worst[kalman] = std::max(worst[kalman], e);
     }
-    EXPECT_TRUE(r.back().st.imu_scale.valid);
+    // Bias error at the end without its part about the vertical (unobservable from gravity).
+    const Frame& last = r.back();
+    const Eigen::Vector3d up_imu = s.T_cam_imu.linear().transpose() *
+                                   last.T_w_cam.linear().transpose() * Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d e = last.st.gyro_bias_radps - (s.noise.gyro_bias + s.gyro_bias_step_radps);
+    e -= e.dot(up_imu) * up_imu;
+    bias_err[kalman] = e.norm();
   }
-  std::printf("worst camera tilt error over the last 5 s: plain %.2f deg, aided %.2f deg\n",
-              worst[0], worst[1]);
-  // Aided: the 0.5 deg lag plus the effect of the 1 mm VO position noise (0.3 deg without the
-  // bias change); plain: the drift, which its 30 s correction cannot follow.
+  Eigen::Vector3d step = s.gyro_bias_step_radps;
+  {
+    const Pose P = s.motion(s.duration);
+    const Eigen::Vector3d up_imu = P.R_w_imu.transpose() * Eigen::Vector3d::UnitZ();
+    step -= step.dot(up_imu) * up_imu;
+  }
+  std::printf(
+      "last 5 s: worst camera tilt error complementary %.2f deg, Kalman %.2f deg; horizontal "
+      "gyro bias error at the end %.5f / %.5f rad/s (step %.5f)\n",
+      worst[0], worst[1], bias_err[0], bias_err[1], step.norm());
   EXPECT_GT(worst[0], 2.0);
-  EXPECT_LT(worst[1], 1.2);
-  EXPECT_LT(worst[1], 0.5 * worst[0]);
+  EXPECT_LT(worst[1], 1.0);
+  EXPECT_GT(bias_err[0], 0.7 * step.norm());
+  EXPECT_LT(bias_err[1], 0.5 * step.norm());
 }
 
 // A "ground" just under the camera while the edges lie tens of camera heights away (a fresh,

@@ -122,6 +122,12 @@ class ImuFusion {
   // frames of aid_hist_ give the metric velocity change over d (time constant
   // gravity_track_aided_s). R_odom_imu: IMU orientation at the end of d.
   void aidUp(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu);
+  // Kalman filter of "up" and the gyro bias (ImuParams::gravity_kalman): error state
+  // [tilt phi (IMU frame, true up = up + up x phi), rad; gyro bias error, rad/s]. The bias
+  // part is the GyroBiasTracker's estimate; its own updates (still, visual) are folded in.
+  void propagateUpCov(const ImuDelta& d);
+  // z: measured up in the IMU frame (about unit); var: per-axis noise variance of z.
+  void correctUp(const Eigen::Vector3d& z, double var);
   void chooseScale();
   Eigen::Vector3d gyroBias() const;
 
@@ -149,6 +155,10 @@ class ImuFusion {
   // "up" in the IMU frame at the last frame (gyro-propagated, accelerometer-corrected).
   Eigen::Vector3d up_imu_ = Eigen::Vector3d::UnitZ();
   bool attitude_ok_ = false;
+  Eigen::Matrix<double, 6, 6> P_up_ = Eigen::Matrix<double, 6, 6>::Zero();
+  // Measured per-axis variance of the tilt residuals (plain and aided), for the noise of z.
+  double var_plain_ = 0.15 * 0.15;
+  double var_aided_ = 0.05 * 0.05;
   // Camera position in odom (visual units), integrated from the VO increments.
   Eigen::Vector3d c_odom_ = Eigen::Vector3d::Zero();
   bool have_c_ = false;
@@ -157,7 +167,12 @@ class ImuFusion {
     double t;
     Eigen::Vector3d c_odom_vis;    // camera position, visual units
     Eigen::Vector3d lever_odom_m;  // IMU minus camera position, m
+    // IMU velocity change without gravity over the interval ending here (odom, m/s); NaN when
+    // the interval had no valid, unsaturated IMU delta.
+    Eigen::Vector3d dv_imu_odom;
   };
+  // Aided Kalman measurement of "up" over the last gravity_aided_span_s of aid_hist_.
+  void aidUpWindow(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu);
   std::vector<AidFrame> aid_hist_;
 };
 

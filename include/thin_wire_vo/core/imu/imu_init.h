@@ -93,6 +93,8 @@ class GyroBiasTracker {
   // d: gyro delta integrated with bias(); R_imu0_imu1_visual: the same rotation from vision
   // (R_cam_imu^T R_cam0_cam1 R_cam_imu). false if rejected as an outlier or too short.
   bool updateVisual(const ImuDelta& d, const Eigen::Matrix3d& R_imu0_imu1_visual);
+  // Estimate and covariance corrected by another filter (the gravity filter's bias part).
+  void set(const Eigen::Vector3d& bias_radps, const Eigen::Matrix3d& P);
   const Eigen::Vector3d& bias() const { return bias_; }
   const Eigen::Matrix3d& covariance() const { return P_; }
   double sigma() const { return std::sqrt(P_.trace() / 3.0); }  // rad/s, rms per axis

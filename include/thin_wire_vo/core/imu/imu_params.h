@@ -32,7 +32,15 @@ struct ImuParams {
   double gravity_track_s = 30.0;        // s, accelerometer correction of "up" (0: fixed after init)
   double gravity_track_aided_s = 10.0;  // s, the same once the metric scale is valid, with the
                                         // visual linear acceleration removed (0: not aided)
-  double init_timeout_s = 3.0;          // s of data without stillness before a moving init
+  // Kalman filter of "up" and the gyro bias (instead of the two fixed time constants above,
+  // which then only switch the corrections on): the accelerometer's tilt measurements also
+  // correct the horizontal gyro bias, which a still start knows only to ~noise/sqrt(T).
+  bool gravity_kalman = true;
+  double gravity_corr_s = 0.25;       // s, correlation time of walking accelerations (plain)
+  double gravity_aided_span_s = 0.5;  // s, window of the aided measurement (velocity change)
+  double gravity_noise_avg_s = 2.0;   // s, averaging time of the measured residual variance
+  double gravity_noise_floor = 0.01;  // rad, floor of one frame's tilt measurement noise
+  double init_timeout_s = 3.0;        // s of data without stillness before a moving init
   // Gyro bias tracking (3-state Kalman filter).
   double gyro_bias_sigma_radps = 0.02;  // rad/s, prior sigma of the bias without a still period
   double gyro_bias_walk_radps_sqrts = 2e-4;  // rad/s/sqrt(s), bias random walk
@@ -105,6 +113,20 @@ struct ImuParams {
       "s, time constant of that correction while the IMU scale is valid: the linear acceleration "
       "(visual acceleration x scale, plus the lever arm) is removed from the specific force first, "
       "so a short time constant can cancel the gyro drift (0: never aided)");
+    v("gravity_kalman", gravity_kalman,
+      "track up and the gyro bias with a Kalman filter whose accelerometer tilt measurements also "
+      "correct the horizontal gyro bias (the time constants above then only switch corrections "
+      "on)");
+    v("gravity_corr_s", gravity_corr_s,
+      "s, correlation time of walking accelerations: the plain tilt measurement's noise (measured "
+      "online) is inflated by this over the frame interval");
+    v("gravity_aided_span_s", gravity_aided_span_s,
+      "s, window of the aided tilt measurement: the IMU's velocity change over it minus the "
+      "visual one (per-frame visual accelerations are too noisy to weigh one by one)");
+    v("gravity_noise_avg_s", gravity_noise_avg_s,
+      "s, averaging time of the measured tilt-residual variance");
+    v("gravity_noise_floor", gravity_noise_floor,
+      "rad, floor of one frame's tilt measurement noise");
     v("init_timeout_s", init_timeout_s,
       "s of IMU data without a still period before gravity is initialised while moving");
     v("gyro_bias_sigma_radps", gyro_bias_sigma_radps,
