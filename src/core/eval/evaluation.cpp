@@ -283,6 +283,8 @@ std::string reportToJson(const EvalReport& r) {
   j.num("ate_se3_rmse_m", t.ate_se3_rmse_m);
   j.num("ate_se3_percent", t.ate_se3_percent);
   j.num("scale_error_percent", t.scale_error_percent);
+  j.num("scale_error_walking_percent", t.scale_error_walking_percent)
+      .integer("scale_walking_windows", t.scale_walking_windows);
   j.num("rpe_1s_trans_percent", t.rpe_trans_percent).num("rpe_1s_trans_m", t.rpe_trans_m);
   j.num("rpe_1s_rot_deg", t.rpe_rot_deg).integer("rpe_pairs", t.rpe_pairs);
   j.num("gravity_error_deg", t.gravity_error_deg)
@@ -369,6 +371,8 @@ std::string reportToTable(const EvalReport& r) {
   row("ate_se3_rmse_m", fmt(t.ate_se3_rmse_m, 4));
   row("ate_se3_percent", fmt(t.ate_se3_percent, 2), "of path length, metric");
   row("scale_error_percent", fmt(t.scale_error_percent, 2), "> 0: estimate too large");
+  row("scale_error_walking_percent", fmt(t.scale_error_walking_percent, 2),
+      "median |1 s displacement ratio - 1| from 5 s of walking on");
   row("rpe_1s_trans_percent", fmt(t.rpe_trans_percent, 2));
   row("rpe_1s_rot_deg", fmt(t.rpe_rot_deg, 3));
   row("gravity_error_deg", fmt(t.gravity_error_deg, 3), "mean tilt error");

@@ -212,6 +212,8 @@ TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajecto
 
   // RPE over rpe_delta_s: relative motion in the first camera's frame, unscaled estimate.
   double sum_err = 0, sum_gt = 0, sum_rot = 0;
+  double t_walk = kNaN;                // start of the first walking window
+  std::vector<double> walk_scale_err;  // percent
   size_t j = 0;
   for (size_t i = 0; i < m.pairs.size(); ++i) {
     const double ti = gt[m.pairs[i].gt].t;
@@ -226,6 +228,18 @@ TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajecto
     sum_gt += G.translation().norm();
     sum_rot += rotationAngle(E.linear()) * kRadToDeg;
     ++m.rpe_pairs;
+    const double d_gt = G.translation().norm();
+    if (d_gt >= params.walk_min_displacement_m) {
+      if (!std::isfinite(t_walk)) t_walk = ti;
+      if (ti >= t_walk + params.walk_settle_s)
+        walk_scale_err.push_back(100.0 * std::abs(S.translation().norm() / d_gt - 1.0));
+    }
+  }
+  if (!walk_scale_err.empty()) {
+    m.scale_walking_windows = static_cast<int>(walk_scale_err.size());
+    std::nth_element(walk_scale_err.begin(), walk_scale_err.begin() + walk_scale_err.size() / 2,
+                     walk_scale_err.end());
+    m.scale_error_walking_percent = walk_scale_err[walk_scale_err.size() / 2];
   }
   if (m.rpe_pairs > 0) {
     m.rpe_trans_m = sum_err / m.rpe_pairs;

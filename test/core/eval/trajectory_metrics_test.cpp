@@ -154,6 +154,27 @@ TEST(TrajectoryMetrics, RpeMeasuresAConstantYawDrift) {
   EXPECT_GT(m.rpe_trans_percent, 5.0);
 }
 
+// The metric scale in use while walking: 1.5x during the first 5 s of walking (before the
+// IMU scale converges), then 1.1x. The walking scale error sees only the settled 10 %; the
+// whole-trajectory Sim(3) scale mixes both.
+TEST(TrajectoryMetrics, WalkingScaleErrorSkipsTheFirstSecondsOfWalking) {
+  const Trajectory gt = makeWalk(600);
+  Trajectory est = gt;
+  for (size_t k = 1; k < gt.size(); ++k) {
+    const double s = gt[k].t < gt.front().t + 5.0 ? 1.5 : 1.1;
+    est[k].p = est[k - 1].p + s * (gt[k].p - gt[k - 1].p);
+  }
+  const TrajectoryMetrics m = computeTrajectoryMetrics(est, gt, 0.5 / 30, TrajectoryParams());
+  EXPECT_NEAR(m.scale_error_walking_percent, 10.0, 1e-6);
+  EXPECT_GT(m.scale_walking_windows, 300);
+  EXPECT_GT(m.scale_error_percent, 15.0);
+  // A still camera never walks: no value.
+  Trajectory still = makeWalk(60);
+  for (auto& p : still) p.p = Eigen::Vector3d(1, 2, 1.4);
+  EXPECT_TRUE(std::isnan(computeTrajectoryMetrics(still, still, 0.5 / 30, TrajectoryParams())
+                             .scale_error_walking_percent));
+}
+
 TEST(TrajectoryMetrics, StillCameraHasNoSim3Scale) {
   Trajectory gt = makeWalk(60);
   for (auto& p : gt) p.p = Eigen::Vector3d(1, 2, 1.4) + 1e-4 * Eigen::Vector3d(std::sin(p.t), 0, 0);

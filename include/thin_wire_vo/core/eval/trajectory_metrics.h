@@ -55,11 +55,19 @@ struct TrajectoryParams {
   double rpe_delta_s = 1.0;        // s, time delta of the relative pose error
   double min_sim3_extent_m = 0.1;  // m, RMS spread of GT positions below which Sim3 is ill-posed
   double min_path_for_percent_m = 0.1;  // m, shorter paths give no percentage metrics
+  // Walking scale error: windows of rpe_delta_s whose true displacement is at least this count
+  // as walking; the error is taken over those starting walk_settle_s after the first one.
+  double walk_min_displacement_m = 0.3;
+  double walk_settle_s = 5.0;
   template <class V>
   void visit(V& v) {
     v("rpe_delta_s", rpe_delta_s, "time delta of the relative pose error (s)");
     v("min_sim3_extent_m", min_sim3_extent_m,
       "RMS spread of ground-truth positions below which Sim3 scale is undefined (m)");
+    v("walk_min_displacement_m", walk_min_displacement_m,
+      "true displacement over rpe_delta_s from which a window counts as walking (m)");
+    v("walk_settle_s", walk_settle_s,
+      "the walking scale error skips windows starting earlier than this after walking starts (s)");
     v("min_path_for_percent_m", min_path_for_percent_m,
       "shorter ground-truth paths give no percentage metrics (m)");
   }
@@ -77,6 +85,10 @@ struct TrajectoryMetrics {
   double ate_se3_rmse_m = kNaN;
   double ate_se3_percent = kNaN;      // of the path length (metric, no scale fit)
   double scale_error_percent = kNaN;  // 100 (1/s - 1): > 0 means the estimate is too large
+  // Median over walking windows of rpe_delta_s (walk_settle_s after walking starts) of
+  // 100 |estimated / true displacement - 1|: the metric scale in use while walking, unaligned.
+  double scale_error_walking_percent = kNaN;
+  int scale_walking_windows = 0;
   int rpe_pairs = 0;
   double rpe_trans_m = kNaN;        // mean |t_err| per delta, m
   double rpe_trans_percent = kNaN;  // 100 sum|t_err| / sum|t_gt|
