@@ -225,5 +225,5 @@ wires:
   alert_hold_s: 0.4  # s, an alert outlives a loss of hazard geometry this long (no flicker)
   contact_hold_s: 0.1  # s, an alert telling 0 m (the user at the wire) ends after this long: the wire is then above the field of view and no longer measured, and telling 0 m on is no help
   min_alert_confidence: 0.2  # 0..1, minimal evidence confidence of an alert (recent hits x depth sigma x isolation; the scale confidence only multiplies the reported confidence)
-  min_alert_length_m: 1  # m, fitted 3D extent a wire track needs before it may start an alert (a wire crossing the path spans the corridor; short fragments are clutter)
+  min_alert_length_m: 0.8  # m, fitted 3D extent a wire track needs before it may start an alert (a wire crossing the path spans the corridor; short fragments are clutter)
   max_ground_disagreement_m: 0.3  # m, a ground estimate farther than this from camera z - camera_height_m is not trusted (scale or ground-plane error); heights then come from the configured camera height

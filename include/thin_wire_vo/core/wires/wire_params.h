@@ -92,8 +92,11 @@ struct WireParams {
   double alert_hold_s = 0.4;          // s, an alert outlives a loss of hazard geometry this long
   double contact_hold_s = 0.1;        // s, an alert at 0 m (at the wire) ends after this
   double min_alert_confidence = 0.2;  // 0..1
-  double min_alert_length_m =
-      1.0;  // m, fitted extent a track needs to start an alert (a path-crossing wire spans it)
+  // m, fitted extent a track needs to start an alert (a path-crossing wire spans the corridor,
+  // but only its part with converged depth is fitted: 0.6-0.9 m for the suite's hazard wires
+  // at 2-4 m). Suite seeds 1-4 with the gravity Kalman filter, 1.0 / 0.8 / 0.6 m: alerted
+  // >= 2 s ahead 7 / 10 / 11 of 32, false-alert events 32 / 32 / 34.
+  double min_alert_length_m = 0.8;
   double max_ground_disagreement_m =
       0.3;  // m, ground estimate vs camera z - camera_height_m; beyond: use the latter
 
