@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <opencv2/core/utility.hpp>
 
 namespace twv {
 namespace {
@@ -153,11 +154,13 @@ bool Bootstrap::solve(const CameraModel& cam, BootstrapResult* res) {
   {
     const int budget = std::max(50, params_.max_points);
     const double step = std::max(1.0, static_cast<double>(all.size()) / budget);
-    for (double x = 0; x < all.size(); x += step) {
-      Pt p = all[static_cast<size_t>(x)];
-      sweep(&p, poses_);
+    std::vector<Pt> cand;
+    for (double x = 0; x < all.size(); x += step) cand.push_back(all[static_cast<size_t>(x)]);
+    cv::parallel_for_(cv::Range(0, static_cast<int>(cand.size())), [&](const cv::Range& range) {
+      for (int i = range.start; i < range.end; ++i) sweep(&cand[i], poses_);
+    });
+    for (const Pt& p : cand)
       if (p.obs >= params_.min_observations) pts.push_back(p);
-    }
   }
   const int N = static_cast<int>(pts.size());
   if (N < 30) return false;
@@ -305,21 +308,27 @@ bool Bootstrap::solve(const CameraModel& cam, BootstrapResult* res) {
     e.matches = nobs;
     done[pts[j].id] = 1;
   }
-  for (Pt& p : all) {
-    if (done[p.id]) continue;
-    EdgePoint& e = kf_.edges.points[p.id];
-    sweep(&p, T);
-    e.matches = 0;
-    if (p.obs >= params_.min_observations) {
-      e.inv_depth = static_cast<float>(p.rho);
-      // Resolution of the sweep as the uncertainty.
-      e.inv_depth_sigma = static_cast<float>(std::max(rho_max / S, 0.05 * p.rho));
-      e.matches = p.obs;
-    } else {
-      e.inv_depth = static_cast<float>(rho_median_);
-      e.inv_depth_sigma = static_cast<float>(rho_median_);
+  // The points are independent (each writes only its own EdgePoint): the sweep, most of this
+  // once-per-map stall (~120 ms for ~8000 points at 752x480), runs on all cores; the result
+  // does not depend on the thread count.
+  cv::parallel_for_(cv::Range(0, static_cast<int>(all.size())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      Pt& p = all[i];
+      if (done[p.id]) continue;
+      EdgePoint& e = kf_.edges.points[p.id];
+      sweep(&p, T);
+      e.matches = 0;
+      if (p.obs >= params_.min_observations) {
+        e.inv_depth = static_cast<float>(p.rho);
+        // Resolution of the sweep as the uncertainty.
+        e.inv_depth_sigma = static_cast<float>(std::max(rho_max / S, 0.05 * p.rho));
+        e.matches = p.obs;
+      } else {
+        e.inv_depth = static_cast<float>(rho_median_);
+        e.inv_depth_sigma = static_cast<float>(rho_median_);
+      }
     }
-  }
+  });
   kf_.has_depth = true;
   res->T_frame_kf = T;
   for (const VoFrame& f : frames_) res->stamps.push_back(f.stamp);
