@@ -37,8 +37,9 @@ COLUMNS = [
 # Metrics averaged over runs (mean and median of the runs that have a value).
 AVERAGED = ["tracked_fraction", "ate_sim3_percent", "ate_sim3_rmse_m", "ate_se3_rmse_m",
             "ate_se3_percent", "camera_height_error_median_m", "camera_height_valid_fraction",
-            "scale_error_percent", "scale_error_walking_percent", "rpe_1s_trans_percent", "rpe_1s_rot_deg", "gravity_error_deg",
-            "mean_lead_time_s", "distance_error_median_percent", "level_accuracy", "fps_median"]
+            "scale_error_percent", "scale_error_walking_percent", "rpe_1s_trans_percent",
+            "rpe_1s_rot_deg", "gravity_error_deg", "mean_lead_time_s",
+            "distance_error_median_percent", "level_accuracy", "fps_median"]
 LEAD_REQUIRED_S = 2.0  # evaluate's default wire/recall_lead_s
 
 

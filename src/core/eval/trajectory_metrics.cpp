@@ -225,10 +225,10 @@ TrajectoryMetrics computeTrajectoryMetrics(const Trajectory& est, const Trajecto
     const Eigen::Isometry3d S = toIso(est[m.pairs[i].est]).inverse() * toIso(est[m.pairs[j].est]);
     const Eigen::Isometry3d E = G.inverse() * S;
     sum_err += E.translation().norm();
-    sum_gt += G.translation().norm();
+    const double d_gt = G.translation().norm();
+    sum_gt += d_gt;
     sum_rot += rotationAngle(E.linear()) * kRadToDeg;
     ++m.rpe_pairs;
-    const double d_gt = G.translation().norm();
     if (d_gt >= params.walk_min_displacement_m) {
       if (!std::isfinite(t_walk)) t_walk = ti;
       if (ti >= t_walk + params.walk_settle_s)

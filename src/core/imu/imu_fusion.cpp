@@ -16,10 +16,6 @@ constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kNoGravityMaxTiltDeg = 30.0;
 // A still-looking IMU window is not used for the bias while vision sees the camera turn.
 constexpr double kStillMaxVisualRateRadps = 0.02;
-// Starting per-axis variances of the tilt measurements, until measured: walking accelerations
-// of ~1.5 m/s^2 rms (plain), ~0.5 m/s^2 of visual-acceleration error (aided), over g.
-constexpr double kInitVarPlain = 0.15 * 0.15;
-constexpr double kInitVarAided = 0.05 * 0.05;
 
 }  // namespace
 
@@ -150,11 +146,23 @@ void ImuFusion::propagateUpCov(const ImuDelta& d) {
   bias_.set(bias_.bias(), P_up_.bottomRightCorner<3, 3>());
 }
 
+Eigen::Vector3d ImuFusion::tiltResidual(const Eigen::Vector3d& z) const {
+  Eigen::Vector3d r = z - up_imu_;
+  r -= r.dot(up_imu_) * up_imu_;  // the magnitude carries no tilt
+  return r;
+}
+
+double ImuFusion::measuredTiltVar(const Eigen::Vector3d& z, double dt_s, double* var) const {
+  // Running mean of the per-axis residual variance (2 dof), over gravity_noise_avg_s.
+  const double a = std::min(1.0, dt_s / std::max(1e-3, ip_.gravity_noise_avg_s));
+  *var += a * (0.5 * tiltResidual(z).squaredNorm() - *var);
+  return std::max(*var, ip_.gravity_noise_floor * ip_.gravity_noise_floor);
+}
+
 void ImuFusion::correctUp(const Eigen::Vector3d& z, double var) {
   typedef Eigen::Matrix<double, 6, 6> Mat6;
   const Eigen::Vector3d u = up_imu_;
-  Eigen::Vector3d r = z - u;
-  r -= r.dot(u) * u;  // the magnitude carries no tilt
+  const Eigen::Vector3d r = tiltResidual(z);
   Eigen::Matrix<double, 3, 6> H = Eigen::Matrix<double, 3, 6>::Zero();
   H.leftCols<3>() = skew(u);
   const Eigen::Matrix3d S = H * P_up_ * H.transpose() + Eigen::Matrix3d::Identity() * var;
@@ -187,13 +195,8 @@ void ImuFusion::trackUp(const ImuDelta& d, bool skip_accel) {
     // Walking accelerations: the residual's measured variance, inflated for their
     // correlation over gravity_corr_s (frames within it are not independent).
     const Eigen::Vector3d z = f / fn;
-    Eigen::Vector3d r = z - up_imu_;
-    r -= r.dot(up_imu_) * up_imu_;
-    const double a = std::min(1.0, d.dt_s / std::max(1e-3, ip_.gravity_noise_avg_s));
-    var_plain_ += a * (0.5 * r.squaredNorm() - var_plain_);
-    const double floor2 = ip_.gravity_noise_floor * ip_.gravity_noise_floor;
     const double corr = std::max(1.0, ip_.gravity_corr_s / d.dt_s);
-    correctUp(z, std::max(var_plain_, floor2) * corr * (1.0 + e * e));
+    correctUp(z, measuredTiltVar(z, d.dt_s, &var_plain_) * corr * (1.0 + e * e));
     return;
   }
   const double k = std::min(1.0, d.dt_s / ip_.gravity_track_s / (1.0 + e * e));
@@ -229,14 +232,9 @@ void ImuFusion::aidUpWindow(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu
   // in odom as the filter now has it; its tilt from odom z is the filter's tilt error.
   const Eigen::Vector3d m_odom = (dv_imu - (vel(k) - vel(j))) / (T * ip_.gravity_mps2);
   const Eigen::Vector3d z = R_odom_imu.transpose() * m_odom;
-  Eigen::Vector3d r = z - up_imu_;
-  r -= r.dot(up_imu_) * up_imu_;
-  const double a = std::min(1.0, d.dt_s / std::max(1e-3, ip_.gravity_noise_avg_s));
-  var_aided_ += a * (0.5 * r.squaredNorm() - var_aided_);
-  const double floor2 = ip_.gravity_noise_floor * ip_.gravity_noise_floor;
   // Consecutive windows share all but one frame: one independent measurement per span.
   const double corr = std::max(1.0, T / d.dt_s);
-  correctUp(z, std::max(var_aided_, floor2) * corr);
+  correctUp(z, measuredTiltVar(z, d.dt_s, &var_aided_) * corr);
 }
 
 void ImuFusion::aidUp(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu) {

@@ -309,8 +309,8 @@ bool Bootstrap::solve(const CameraModel& cam, BootstrapResult* res) {
     done[pts[j].id] = 1;
   }
   // The points are independent (each writes only its own EdgePoint): the sweep, most of this
-  // once-per-map stall (~120 ms for ~8000 points at 752x480), runs on all cores; the result
-  // does not depend on the thread count.
+  // once-per-map stall (~85 ms on one core for ~9000 points at 752x480), runs on all cores;
+  // the result does not depend on the thread count.
   cv::parallel_for_(cv::Range(0, static_cast<int>(all.size())), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       Pt& p = all[i];

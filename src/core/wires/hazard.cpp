@@ -137,6 +137,15 @@ int AlertStateMachine::recentHits(int window) const {
   return static_cast<int>(std::bitset<32>(history_ & mask).count());
 }
 
+uint32_t AlertStateMachine::startBlocks(const HazardGeometry& geo, double confidence,
+                                        const WireParams& p) const {
+  uint32_t b = 0;
+  if (!(confidence >= p.min_alert_confidence)) b |= kLowConfidence;
+  if (recentHits(p.alert_window) < p.alert_start_hits) b |= kFewHits;
+  if (!(geo.distance_m >= p.min_start_distance_m)) b |= kTooNear;
+  return b;
+}
+
 bool AlertStateMachine::update(double stamp_s, bool confirmed, bool observed_hazard,
                                const HazardGeometry& geo, double confidence, const WireParams& p) {
   history_ = (history_ << 1) | (observed_hazard ? 1u : 0u);
@@ -172,9 +181,7 @@ bool AlertStateMachine::update(double stamp_s, bool confirmed, bool observed_haz
     } else {
       at_contact_stamp_ = std::numeric_limits<double>::quiet_NaN();
     }
-  } else if (confirmed && geo.hazard && confidence >= p.min_alert_confidence &&
-             recentHits(p.alert_window) >= p.alert_start_hits &&
-             geo.distance_m >= p.min_start_distance_m) {
+  } else if (confirmed && geo.hazard && startBlocks(geo, confidence, p) == 0) {
     // (A wire already at the body does not start an alert: that is a passed wire seen again
     // overhead, or too late to be of use; a running alert continues to contact.)
     active_ = true;

@@ -1301,17 +1301,14 @@ struct WireStage::Impl {
         const bool active_before = t.alert.active();
         const bool on =
             t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p);
-        // Debug dump only: the start conditions a hazardous, not alerted track failed (the
-        // last three are AlertStateMachine::update's own).
+        // Debug dump only: the start conditions a hazardous, not alerted track failed.
         t.alert_block = 0;
         if (dump && t.geo.hazard && !on && !active_before) {
           t.alert_block |= t.confirmed ? 0 : 1;
           t.alert_block |= long_enough ? 0 : 2;
           t.alert_block |= crossing ? 0 : 4;
           t.alert_block |= background_ok ? 0 : 8;
-          t.alert_block |= evidence >= p.min_alert_confidence ? 0 : 16;
-          t.alert_block |= t.alert.recentHits(p.alert_window) >= p.alert_start_hits ? 0 : 32;
-          t.alert_block |= t.geo.distance_m >= p.min_start_distance_m ? 0 : 64;
+          t.alert_block |= static_cast<int>(t.alert.startBlocks(t.geo, evidence, p));
         }
         if (on) {
           const HazardGeometry& g = t.alert.reported();

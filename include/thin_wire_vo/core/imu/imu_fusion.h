@@ -128,6 +128,11 @@ class ImuFusion {
   void propagateUpCov(const ImuDelta& d);
   // z: measured up in the IMU frame (about unit); var: per-axis noise variance of z.
   void correctUp(const Eigen::Vector3d& z, double var);
+  // z - up without its part along up (the magnitude carries no tilt).
+  Eigen::Vector3d tiltResidual(const Eigen::Vector3d& z) const;
+  // Updates the running residual variance *var with z and returns the noise variance to use
+  // (at least gravity_noise_floor^2), before any correlation inflation.
+  double measuredTiltVar(const Eigen::Vector3d& z, double dt_s, double* var) const;
   void chooseScale();
   Eigen::Vector3d gyroBias() const;
 
@@ -157,8 +162,12 @@ class ImuFusion {
   bool attitude_ok_ = false;
   Eigen::Matrix<double, 6, 6> P_up_ = Eigen::Matrix<double, 6, 6>::Zero();
   // Measured per-axis variance of the tilt residuals (plain and aided), for the noise of z.
-  double var_plain_ = 0.15 * 0.15;
-  double var_aided_ = 0.05 * 0.05;
+  // Until measured: walking accelerations of ~1.5 m/s^2 rms (plain), ~0.5 m/s^2 of
+  // visual-acceleration error (aided), over g.
+  static constexpr double kInitVarPlain = 0.15 * 0.15;
+  static constexpr double kInitVarAided = 0.05 * 0.05;
+  double var_plain_ = kInitVarPlain;
+  double var_aided_ = kInitVarAided;
   // Camera position in odom (visual units), integrated from the VO increments.
   Eigen::Vector3d c_odom_ = Eigen::Vector3d::Zero();
   bool have_c_ = false;
