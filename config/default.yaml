@@ -47,6 +47,7 @@ tracking:
   max_translation_rel: 0.6  # translation x median inverse depth above this -> lost (diverged)
   image_margin_px: 2  # px, warped points closer than this to the image border are not matched
   marginal_depth_likelihood: false  # weight residuals by the depth uncertainty at the current motion estimate with the Gaussian log-normaliser (rotation-dominant while depth is unconverged); false = weights fixed at the initial guess
+  depth_noise_correction: 0.3  # 0..1, errors-in-variables correction of the translation for the noise of the map's inverse depths (without it the translation and then the map shrink a little every frame: scale drift); 0 = off
   translation_prior_sigma_rel: 0  # sigma of the translation prior around the initial guess, relative to the median depth (0 = off); keeps ambiguous lateral motion from being explained by translation while depth is unconverged
 mapping:
   init_inv_depth: 0.25  # 1/unit, inverse-depth prior of a fresh map (fixes the monocular scale at start)
@@ -135,7 +136,8 @@ imu:
   scale_span_max_s: 0.6  # s, longest span of the velocity-difference triplets
   scale_span_count: 3  # number of spans, geometrically spaced between min and max
   scale_forget_s: 8  # s of excited motion, time constant of the scale estimator's forgetting
-  scale_short_forget_s: 0  # s of excited motion, forgetting time constant of the second, short window that follows a drifting VO scale, used only where it disagrees with the long window (0: long only; off by default: the scale then moves more per frame and the wire alerts got worse on the suite, see imu_params.h)
+  scale_short_forget_s: 0  # s of excited motion, forgetting time constant of the second, short window that follows a drifting VO scale; it is used only where it disagrees with the long window (0: long only)
+  scale_drift_sigma_per_s: 0  # 1/s of excited motion, prior sigma of the relative drift rate of the VO's scale, fitted in the long window so that the scale does not lag behind a drifting VO (0: constant scale in the window; off by default, see imu_params.h)
   scale_switch_sigmas: 2  # sigmas of the difference of the two windows' scales beyond which the short window takes over (linearly over the next sigma)
   scale_meas_sigma_mps2: 0.15  # m/s^2, assumed noise of one triplet equation
   scale_min_excitation_mps2: 0.3  # m/s^2, rms linear acceleration needed for full scale confidence

@@ -54,6 +54,15 @@ void ScaleEstimator::Accum::rescale(double factor) {
   vv *= factor * factor;
 }
 
+void ScaleEstimator::Accum::shiftOrigin(double dtau) {
+  // 1/s(tau) = a + c (tau - tau0) = a' + c (tau - tau0 - dtau) with a = a' - c dtau:
+  // y_old = P y_new, P = I except P(0, 6) = -dtau; info' = P^T info P, eta' = P^T eta.
+  if (dtau == 0.0) return;
+  info.col(6) -= dtau * info.col(0);
+  info.row(6) -= dtau * info.row(0);
+  eta(6) -= dtau * eta(0);
+}
+
 void ScaleEstimator::reset() {
   frames_.clear();
   long_ = Accum();
@@ -132,13 +141,15 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
     f.delta_ok = delta.valid() && delta.accel_saturated == 0 &&
                  std::abs(delta.dt_s - dt_frame) < kDeltaStampTolS;
   }
+  f.tau = est_.excited_time_s;  // advanced below if this frame is excited
   frames_.push_back(f);
   const double keep_s = 3.0 * spans_.back() + 0.2;
   while (frames_.size() > 2 && frames_.front().t < t - keep_s) frames_.pop_front();
 
   // Triplets ending at this frame.
   struct Row {
-    Eigen::Matrix<double, 3, kN> A;  // [b, M, G]
+    Eigen::Matrix<double, 3, kN> A;  // [b, M, G, b (tau_j - tau_now)]
+    int j = 0;                       // middle frame
     Eigen::Vector3d b;               // inertial side without bias/tilt terms, m/s^2
     Eigen::Vector3d vis;             // visual side, visual units / s^2
     Eigen::Vector3d a_lin;           // estimated linear acceleration of the IMU, m/s^2
@@ -176,7 +187,9 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
     r.b = g_odom_ + imu - lev;  // m/s^2
     r.A.col(0) = r.b;
     r.A.middleCols<3>(1) = M;
-    r.A.rightCols<2>() = G;
+    r.A.middleCols<2>(4) = G;
+    r.A.col(6).setZero();  // set once the clock of this frame is known
+    r.j = j;
     r.vis = vis;  // visual units / s^2
     r.a_lin = r.b;
     if (est_.valid) r.a_lin += M * est_.accel_bias + G * est_.gravity_tilt_rad;
@@ -200,7 +213,13 @@ void ScaleEstimator::addFrame(double t, const Eigen::Vector3d& c, const Eigen::M
     acc_sum_ *= lambda;
     acc_n_ *= lambda;
     est_.excited_time_s += dt_frame;
+    frames_.back().tau = est_.excited_time_s;
+    // Keep the unknowns' origin at the newest frame (1/s_now stays the first unknown).
+    long_.shiftOrigin(dt_frame);
+    short_.shiftOrigin(dt_frame);
+    y_(0) += dt_frame * y_(6);
   }
+  for (Row& r : rows) r.A.col(6) = r.b * (frames_[r.j].tau - est_.excited_time_s);
 
   const double chi_scale = std::max(1.0, est_.residual_rms_mps2 / p_.scale_meas_sigma_mps2);
   for (const Row& r : rows) {
@@ -263,6 +282,10 @@ ScaleEstimator::Solution ScaleEstimator::solveWindow(const Accum& a) const {
   const double it = p_.scale_refine_gravity ? 1.0 / (sig_t * sig_t) : 1e12;
   H(4, 4) += it;
   H(5, 5) += it;
+  // Drift: the relative rate -c s has the prior sigma scale_drift_sigma_per_s (s cancels as
+  // for the bias and tilt priors); 0 pins c to zero (constant scale in the window).
+  const double sd = p_.scale_drift_sigma_per_s;
+  H(6, 6) += sd > 0.0 ? 1.0 / (sd * sd) : 1e12;
   const Eigen::LDLT<Mat> ldlt(H);
   if (ldlt.info() != Eigen::Success) return out;
   const Vec y = ldlt.solve(a.eta / s2);
@@ -334,7 +357,8 @@ void ScaleEstimator::solve() {
   if (positive) {
     est_.scale = L.scale + w * (est_.scale_short - L.scale);
     est_.accel_bias = L.y.segment<3>(1) * L.scale;
-    est_.gravity_tilt_rad = L.y.tail<2>() * L.scale;
+    est_.gravity_tilt_rad = L.y.segment<2>(4) * L.scale;
+    est_.drift_per_s = -L.y(6) * L.scale;
     y_ = L.y * (L.scale / est_.scale);
   } else {
     est_.scale = std::numeric_limits<double>::infinity();

@@ -24,6 +24,9 @@ inline void addOuterUpper(double w, const double* j, double* h) {
   }
 }
 
+// Cap of the errors-in-variables correction per point, as a fraction of rho^2.
+constexpr double kMaxEivRel = 0.5;
+
 }  // namespace
 
 Tracker::Tracker(const TrackingParams& params) : params_(params) {
@@ -141,6 +144,7 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count
   const double sl = params_.localization_sigma_px;
   const double ke = huber_px / sl;  // Huber threshold on the normalised residual
   const bool marginal = params_.marginal_depth_likelihood;
+  const double eiv = eiv_;
   Eigen::Matrix<double, 1, 6> J;
   double h[21] = {0.0};
   for (int i = 0; i < count; ++i) {
@@ -187,6 +191,20 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count
     J.tail<3>() = q.cross(gq).transpose();  // gq^T (-[q]x) = (q x gq)^T
     addOuterUpper(wh / s2, J.data(), h);
     e->g.noalias() += (psi / sd) * J.transpose();
+    if (eiv > 0.0 && sig2 > 0.0) {
+      // Corrected score: remove the expected cost that noise of rho adds along the
+      // direction of its influence d_cur = gq . t (capped below the point's own translation
+      // information, rho^2, so that the corrected Hessian stays positive).
+      const double c2 = eiv * std::min(sig2, kMaxEivRel * static_cast<double>(s.rho) * s.rho);
+      const double dc = gq.dot(t);
+      const double wc = wh * c2 / s2;
+      Eigen::Matrix<double, 1, 6> Jc;
+      Jc.head<3>() = gq.transpose();
+      Jc.tail<3>() = t.cross(gq).transpose();
+      e->cost -= 0.5 * wc * dc * dc;
+      e->g.noalias() -= (wc * dc) * Jc.transpose();
+      addOuterUpper(-wc, Jc.data(), h);
+    }
     if (marginal && sig2 > 0.0) {
       // d s2 / d xi = 2 sigma^2 d (d d / d xi), d d / d xi = [gq, t x gq] (gq held fixed).
       Eigen::Matrix<double, 1, 6> Js;
@@ -222,6 +240,10 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
     return false;
   }
   const bool use_prior = rot_prior && rot_prior->weight > 0.0;
+  // The correction weakens the translation's information; without a gyro prior the
+  // rotation-translation ambiguity then dominates (monocular Sim(3) ATE on the suite
+  // 3.5 -> 6.2 % [5.2 -> 9.7 %] with it), so it is applied only with a rotation prior.
+  eiv_ = use_prior ? std::max(0.0, std::min(1.0, params_.depth_noise_correction)) : 0.0;
   Eigen::Matrix3d R_cur_prev_prior = Eigen::Matrix3d::Identity();
   if (use_prior) R_cur_prev_prior = rot_prior->R_prev_cur.transpose();
 

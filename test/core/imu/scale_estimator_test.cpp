@@ -158,6 +158,44 @@ TEST(ScaleEstimator, FollowsScaleRamp) {
   }
 }
 
+// The same ramp (and a slower, a falling and a faster one) with the drift model of the long
+// window (scale_drift_sigma_per_s, off by default), which fits a linear drift of 1/s: its lag
+// is a fraction of the constant-scale window's. What remains is the curvature of the
+// exponential ramp, which a linear drift of 1/s over the window does not follow (worst at
+// +5 %/s).
+TEST(ScaleEstimator, DriftModelFollowsScaleRamp) {
+  ImuParams p;
+  p.scale_drift_sigma_per_s = 0.05;
+  ImuParams constant = p;
+  constant.scale_drift_sigma_per_s = 0.0;
+  for (double rate : {-0.03, 0.015, 0.03, 0.05}) {
+    ScaleSimConfig c = defaultScaleSim();
+    c.scale_of_t = [rate](double t) { return 2.7 * std::exp(rate * t); };
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+      c.seed = seed;
+      const auto r = runScaleSim(c, p);
+      const auto rc = runScaleSim(c, constant);
+      double worst = 0.0, worst_const = 0.0, drift_err = 0.0;
+      for (size_t k = 0; k < r.size(); ++k) {
+        if (r[k].t < 8.0) continue;
+        const double truth = c.scale_of_t(r[k].t);
+        worst = std::max(worst, relErr(r[k].est.scale, truth));
+        worst_const = std::max(worst_const, relErr(rc[k].est.scale, truth));
+        drift_err = std::max(drift_err, std::abs(r[k].est.drift_per_s - rate));
+        EXPECT_LT(std::abs(rc[k].est.drift_per_s), 1e-6);
+      }
+      std::printf(
+          "rate %+.3f/s seed %u: worst error after 8 s %.2f %% (constant-scale window %.2f %%), "
+          "worst drift-rate error %.4f/s\n",
+          rate, seed, 100 * worst, 100 * worst_const, drift_err);
+      EXPECT_LT(worst, 0.35 * worst_const) << "rate " << rate << " seed " << seed;
+      EXPECT_LT(worst, std::abs(rate) <= 0.03 ? 0.06 : 0.12) << "rate " << rate << " seed " << seed;
+      EXPECT_LT(drift_err, std::abs(rate) <= 0.03 ? 0.015 : 0.05)
+          << "rate " << rate << " seed " << seed;
+    }
+  }
+}
+
 TEST(ScaleEstimator, StrongerGaitConvergesFaster) {
   ImuParams p;
   ScaleSimConfig c = defaultScaleSim();

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <random>
+
 #include "synthetic_edges.h"
 
 namespace twv {
@@ -139,6 +142,49 @@ TEST(Tracker, RotationPriorRescuesVeryLargeRotation) {
   TrackingResult r;
   tr.track(c.prev, c.cur, c.cam, guess, &prior, &r);
   expectRecovered(T, r);
+}
+
+// Noisy inverse depths (errors-in-variables) shrink a least-squares translation by about
+// sigma^2 / rho^2; every frame's shrink shrinks the map and the VO's scale drifts. With the
+// gyro rotation prior the corrected score (depth_noise_correction) removes most of it.
+TEST(Tracker, DepthNoiseCorrectionUnbiasesTranslation) {
+  const double rel_sigma = 0.3;  // inverse-depth noise of the map, relative
+  double ratio_sum[2] = {0.0, 0.0};
+  int n = 0;
+  for (unsigned seed = 41; seed < 49; ++seed) {
+    const Eigen::Isometry3d T = motion({0.2, 1.0, 0.1}, 0.6, {0.012, -0.006, 0.06});
+    Case c;
+    makeCase(seed, T, &c);
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> n01(0.f, 1.f);
+    for (EdgePoint& p : c.prev.edges.points) {
+      const float rho = p.inv_depth;
+      p.inv_depth = std::max(0.2f * rho, rho * (1.f + static_cast<float>(rel_sigma) * n01(rng)));
+      p.inv_depth_sigma = static_cast<float>(rel_sigma) * rho;
+    }
+    RotationPrior prior;
+    prior.R_prev_cur = T.linear().transpose();
+    prior.weight = 1.0 / std::pow(0.05 * M_PI / 180.0, 2);
+    Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
+    guess.linear() = T.linear();
+    for (int k = 0; k < 2; ++k) {
+      TrackingParams tp;
+      tp.depth_noise_correction = k == 0 ? 0.0 : 1.0;
+      Tracker tr(tp);
+      TrackingResult r;
+      tr.track(c.prev, c.cur, c.cam, guess, &prior, &r);
+      ASSERT_TRUE(r.ok) << r.failure;
+      EXPECT_LT(angleDeg(r.T_cur_prev.translation(), T.translation()), 5.0);
+      ratio_sum[k] += r.T_cur_prev.translation().norm() / T.translation().norm();
+    }
+    ++n;
+  }
+  const double plain = ratio_sum[0] / n, corrected = ratio_sum[1] / n;
+  std::printf("|t| / true |t| at %.0f %% inverse-depth noise: %.3f plain, %.3f corrected\n",
+              100 * rel_sigma, plain, corrected);
+  EXPECT_LT(plain, 0.97);  // the bias this is about
+  EXPECT_LT(std::abs(corrected - 1.0), 0.5 * std::abs(plain - 1.0));
+  // Without a rotation prior the correction is not applied (see TrackingParams).
 }
 
 TEST(Tracker, DetectsLossOnUnrelatedFrame) {

@@ -59,6 +59,13 @@ struct ImuParams {
   // 12 -> 9 of 16, false-alert events 11 -> 19): the wire stage's multi-frame evidence is
   // kept in metres and does not follow a changing scale yet.
   double scale_short_forget_s = 0.0;
+  // 1/s of excited motion, prior sigma of the relative drift rate of the VO's scale in the
+  // long window (0: constant scale in the window; see ScaleEstimator). Off by default: at
+  // 0.05 the suite's walking scale error fell 16.1 -> 15.7 % [22.2 -> 16.8 %] but the scale
+  // then follows the VO's random drift with more noise: metric ATE 5.2 -> 6.6 % [6.2 ->
+  // 7.2 %], false-alert events 14 -> 19 [17 -> 22] (seeds 1 2 [3 4], with the tracking's
+  // depth_noise_correction, which removed the systematic part of the drift).
+  double scale_drift_sigma_per_s = 0.0;
   double scale_switch_sigmas = 2.0;  // disagreement (sigmas) at which the short window takes over
   double scale_meas_sigma_mps2 = 0.15;     // m/s^2, assumed noise of one triplet equation
   double scale_min_excitation_mps2 = 0.3;  // m/s^2, rms linear acceleration for full confidence
@@ -153,6 +160,10 @@ struct ImuParams {
     v("scale_short_forget_s", scale_short_forget_s,
       "s of excited motion, forgetting time constant of the second, short window that follows a "
       "drifting VO scale; it is used only where it disagrees with the long window (0: long only)");
+    v("scale_drift_sigma_per_s", scale_drift_sigma_per_s,
+      "1/s of excited motion, prior sigma of the relative drift rate of the VO's scale, "
+      "fitted in the long window so that the scale does not lag behind a drifting VO (0: "
+      "constant scale in the window; off by default, see imu_params.h)");
     v("scale_switch_sigmas", scale_switch_sigmas,
       "sigmas of the difference of the two windows' scales beyond which the short window takes "
       "over (linearly over the next sigma)");

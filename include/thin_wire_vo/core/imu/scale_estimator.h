@@ -30,7 +30,16 @@
 // Accelerometer bias and gravity tilt are constant or slow: they always come from the long
 // window, and the short one solves for the scale alone given them.
 // The reported sigma is the mixture's: (1-w) v_l + w v_s + w (1-w) d^2.
-#pragma once
+//
+// Drift model (scale_drift_sigma_per_s > 0): a monocular VO's scale drifts steadily while
+// walking (on the synthetic suite by 1-6 %/s, up to x2.5 over 20 s), and any window of
+// constant scale then lags behind it by about drift rate x forgetting time: the reported
+// scale was 10-30 % too small for the current frame. The long window therefore fits
+// 1/s(tau) = 1/s_now + c (tau - tau_now), linear in the excited-motion clock tau (the VO's
+// scale drifts with motion, not with time), with a prior of width
+// scale_drift_sigma_per_s on the relative rate -c s. The normal equations are kept with
+// their origin at the newest frame (shifted exactly as tau advances), so 1/s_now is the
+// first unknown and its variance includes the extrapolation.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -63,6 +72,7 @@ struct ScaleEstimate {
   double scale_short = 1.0;
   double short_weight = 0.0;  // 0: long window, 1: short window
   double switch_z = 0.0;      // disagreement of the windows in sigmas of their difference
+  double drift_per_s = 0.0;   // d(scale)/d(tau) / scale of the drift model, 1/s of excited motion
 };
 
 class ScaleEstimator {
@@ -96,7 +106,7 @@ class ScaleEstimator {
   const std::vector<double>& spans() const { return spans_; }
 
  private:
-  static constexpr int kN = 6;  // s, ba(3), tilt(2)
+  static constexpr int kN = 7;  // 1/s, ba(3), tilt(2), drift of 1/s per s of excited motion
   using Mat = Eigen::Matrix<double, kN, kN>;
   using Vec = Eigen::Matrix<double, kN, 1>;
 
@@ -107,6 +117,7 @@ class ScaleEstimator {
     Eigen::Vector3d l;      // m, odom: IMU position minus camera position
     ImuDelta delta;         // from the previous frame, normalised to zero accel bias
     bool delta_ok = false;  // valid, not saturated, consistent with the frame interval
+    double tau = 0.0;       // s, excited-motion clock at this frame
   };
 
   // Forgotten, Huber-weighted sums over the equations vis = A y (see solve()).
@@ -117,6 +128,8 @@ class ScaleEstimator {
     double rows = 0.0;       // number of equations
     void forget(double lambda);
     void rescale(double factor);
+    // The unknowns' time origin moves forward by dtau (s of excited motion).
+    void shiftOrigin(double dtau);
   };
   // Solution of one window.
   struct Solution {

@@ -41,6 +41,17 @@ struct TrackingParams {
       false;  // residual variance from depth sigma at the current estimate (+ log term)
   double translation_prior_sigma_rel =
       0.0;  // sigma of the translation around the guess, x median depth (0 = off)
+  // Errors-in-variables correction of the translation (0 = off, 1 = full; applied only with
+  // a gyro rotation prior). The map's inverse depths are noisy regressors of the
+  // translation: least squares shrinks |t| by about sigma^2 / rho^2 of the points used,
+  // every frame, and the depths then triangulated from the short |t| shrink the map the
+  // same way, so the VO's scale drifts steadily (on the synthetic suite the metric scale of
+  // the map grew ~3 %/s while walking). The corrected cost subtracts the expected excess,
+  // 1/2 sum w sigma^2 (d u_n / d rho)^2 / s^2, so that its minimum is unbiased (a corrected
+  // score, as in measurement-error regression). The filter's sigmas are conservative
+  // (process noise, gating): the full correction reverses the drift (-4 %/s on seeds 1-4),
+  // 0.3 leaves +1.0 / -0.8 %/s on seeds 1 2 / 3 4 (was +2.7 / +0.7 %/s).
+  double depth_noise_correction = 0.3;
 
   template <class V>
   void visit(V& v) {
@@ -83,6 +94,10 @@ struct TrackingParams {
       "weight residuals by the depth uncertainty at the current motion estimate with the Gaussian "
       "log-normaliser (rotation-dominant while depth is unconverged); false = weights fixed at the "
       "initial guess");
+    v("depth_noise_correction", depth_noise_correction,
+      "0..1, errors-in-variables correction of the translation for the noise of the map's inverse "
+      "depths (without it the translation and then the map shrink a little every frame: scale "
+      "drift); 0 = off");
     v("translation_prior_sigma_rel", translation_prior_sigma_rel,
       "sigma of the translation prior around the initial guess, relative to the median depth (0 = "
       "off); keeps ambiguous lateral motion from being explained by translation while depth is "
@@ -161,6 +176,7 @@ class Tracker {
   std::vector<int> match_;
   int coarse_count_ = 0;
   double median_rho_ = 0.0;
+  double eiv_ = 0.0;  // depth_noise_correction in effect for this track() call
 };
 
 }  // namespace twv
