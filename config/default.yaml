@@ -136,7 +136,7 @@ imu:
   scale_span_max_s: 0.6  # s, longest span of the velocity-difference triplets
   scale_span_count: 3  # number of spans, geometrically spaced between min and max
   scale_forget_s: 8  # s of excited motion, time constant of the scale estimator's forgetting
-  scale_short_forget_s: 0  # s of excited motion, forgetting time constant of the second, short window that follows a drifting VO scale; it is used only where it disagrees with the long window (0: long only)
+  scale_short_forget_s: 3  # s of excited motion, forgetting time constant of the second, short window that follows a drifting VO scale; it is used only where it disagrees with the long window (0: long only)
   scale_drift_sigma_per_s: 0  # 1/s of excited motion, prior sigma of the relative drift rate of the VO's scale, fitted in the long window so that the scale does not lag behind a drifting VO (0: constant scale in the window; off by default, see imu_params.h)
   scale_switch_sigmas: 2  # sigmas of the difference of the two windows' scales beyond which the short window takes over (linearly over the next sigma)
   scale_meas_sigma_mps2: 0.15  # m/s^2, assumed noise of one triplet equation

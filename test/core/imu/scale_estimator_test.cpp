@@ -166,6 +166,7 @@ TEST(ScaleEstimator, FollowsScaleRamp) {
 TEST(ScaleEstimator, DriftModelFollowsScaleRamp) {
   ImuParams p;
   p.scale_drift_sigma_per_s = 0.05;
+  p.scale_short_forget_s = 0.0;  // the long window alone
   ImuParams constant = p;
   constant.scale_drift_sigma_per_s = 0.0;
   for (double rate : {-0.03, 0.015, 0.03, 0.05}) {

@@ -53,12 +53,14 @@ struct ImuParams {
   double scale_span_max_s = 0.6;   // s, longest span of a triplet
   int scale_span_count = 3;        // spans, geometrically spaced in [min, max]
   double scale_forget_s = 8.0;     // s of excited motion, forgetting time constant
-  // s, the same for the short window (0: long window only). Off by default: at 3 s the
-  // suite's |scale error| falls 16.1 -> 13.4 % (metric ATE 5.8 -> 5.0 %), but the scale then
-  // moves more from frame to frame and the wire alerts get worse (hazard wires alerted
-  // 12 -> 9 of 16, false-alert events 11 -> 19): the wire stage's multi-frame evidence is
-  // kept in metres and does not follow a changing scale yet.
-  double scale_short_forget_s = 0.0;
+  // s, the same for the short window (0: long window only). It was off by default until
+  // session 7 (at 3 s the wire alerts got worse: hazard wires alerted 12 -> 9 of 16, false-
+  // alert events 11 -> 19). With tracking's depth_noise_correction, which removed the
+  // systematic part of the VO's scale drift, 3 s is better on seeds 1-4 (32 walks):
+  // |scale error| 12.8 -> 11.6 % [16.3 -> 13.9 %], metric ATE 5.2 -> 4.6 % [6.2 -> 5.6 %],
+  // hazard wires alerted >= 2 s ahead 9 -> 11, false-alert events 31 -> 28; but the median
+  // distance error rose 17.4 -> 19.0 % [24.3 -> 29.2 %].
+  double scale_short_forget_s = 3.0;
   // 1/s of excited motion, prior sigma of the relative drift rate of the VO's scale in the
   // long window (0: constant scale in the window; see ScaleEstimator). Off by default: at
   // 0.05 the suite's walking scale error fell 16.1 -> 15.7 % [22.2 -> 16.8 %] but the scale
