@@ -144,7 +144,6 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count
   const double sl = params_.localization_sigma_px;
   const double ke = huber_px / sl;  // Huber threshold on the normalised residual
   const bool marginal = params_.marginal_depth_likelihood;
-  const double eiv = eiv_;
   Eigen::Matrix<double, 1, 6> J;
   double h[21] = {0.0};
   for (int i = 0; i < count; ++i) {
@@ -191,26 +190,26 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count
     J.tail<3>() = q.cross(gq).transpose();  // gq^T (-[q]x) = (q x gq)^T
     addOuterUpper(wh / s2, J.data(), h);
     e->g.noalias() += (psi / sd) * J.transpose();
-    if (eiv > 0.0 && sig2 > 0.0) {
+    if (!((eiv_ > 0.0 || marginal) && sig2 > 0.0)) continue;
+    // Influence of rho on the residual at the current t, gq . t, and its derivative
+    // d (gq . t) / d xi = [gq, t x gq] (gq held fixed), used by both terms below.
+    Eigen::Matrix<double, 1, 6> Jd;
+    Jd.head<3>() = gq.transpose();
+    Jd.tail<3>() = t.cross(gq).transpose();
+    if (eiv_ > 0.0) {
       // Corrected score: remove the expected cost that noise of rho adds along the
-      // direction of its influence d_cur = gq . t (capped below the point's own translation
-      // information, rho^2, so that the corrected Hessian stays positive).
-      const double c2 = eiv * std::min(sig2, kMaxEivRel * static_cast<double>(s.rho) * s.rho);
+      // direction of its influence (capped below the point's own translation information,
+      // rho^2, so that the corrected Hessian stays positive).
+      const double c2 = eiv_ * std::min(sig2, kMaxEivRel * static_cast<double>(s.rho) * s.rho);
       const double dc = gq.dot(t);
       const double wc = wh * c2 / s2;
-      Eigen::Matrix<double, 1, 6> Jc;
-      Jc.head<3>() = gq.transpose();
-      Jc.tail<3>() = t.cross(gq).transpose();
       e->cost -= 0.5 * wc * dc * dc;
-      e->g.noalias() -= (wc * dc) * Jc.transpose();
-      addOuterUpper(-wc, Jc.data(), h);
+      e->g.noalias() -= (wc * dc) * Jd.transpose();
+      addOuterUpper(-wc, Jd.data(), h);
     }
-    if (marginal && sig2 > 0.0) {
-      // d s2 / d xi = 2 sigma^2 d (d d / d xi), d d / d xi = [gq, t x gq] (gq held fixed).
-      Eigen::Matrix<double, 1, 6> Js;
-      Js.head<3>() = gq.transpose();
-      Js.tail<3>() = t.cross(gq).transpose();
-      Js *= 2.0 * sig2 * d;
+    if (marginal) {
+      // d s2 / d xi = 2 sigma^2 d Jd (here d = gq . t as well: tt is t).
+      const Eigen::Matrix<double, 1, 6> Js = (2.0 * sig2 * d) * Jd;
       e->g.noalias() += (0.5 * (1.0 - psi * en) / s2) * Js.transpose();
       addOuterUpper(0.5 / (s2 * s2), Js.data(), h);
     }

@@ -167,6 +167,7 @@ TEST(Tracker, DepthNoiseCorrectionUnbiasesTranslation) {
     prior.weight = 1.0 / std::pow(0.05 * M_PI / 180.0, 2);
     Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
     guess.linear() = T.linear();
+    Eigen::Vector3d t_no_prior[2];
     for (int k = 0; k < 2; ++k) {
       TrackingParams tp;
       tp.depth_noise_correction = k == 0 ? 0.0 : 1.0;
@@ -176,7 +177,11 @@ TEST(Tracker, DepthNoiseCorrectionUnbiasesTranslation) {
       ASSERT_TRUE(r.ok) << r.failure;
       EXPECT_LT(angleDeg(r.T_cur_prev.translation(), T.translation()), 5.0);
       ratio_sum[k] += r.T_cur_prev.translation().norm() / T.translation().norm();
+      tr.track(c.prev, c.cur, c.cam, guess, nullptr, &r);
+      t_no_prior[k] = r.T_cur_prev.translation();
     }
+    // Without a rotation prior the correction is not applied (see TrackingParams).
+    EXPECT_TRUE(t_no_prior[0] == t_no_prior[1]) << "seed " << seed;
     ++n;
   }
   const double plain = ratio_sum[0] / n, corrected = ratio_sum[1] / n;
@@ -184,7 +189,6 @@ TEST(Tracker, DepthNoiseCorrectionUnbiasesTranslation) {
               100 * rel_sigma, plain, corrected);
   EXPECT_LT(plain, 0.97);  // the bias this is about
   EXPECT_LT(std::abs(corrected - 1.0), 0.5 * std::abs(plain - 1.0));
-  // Without a rotation prior the correction is not applied (see TrackingParams).
 }
 
 TEST(Tracker, DetectsLossOnUnrelatedFrame) {

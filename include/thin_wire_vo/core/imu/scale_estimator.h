@@ -40,6 +40,7 @@
 // scale_drift_sigma_per_s on the relative rate -c s. The normal equations are kept with
 // their origin at the newest frame (shifted exactly as tau advances), so 1/s_now is the
 // first unknown and its variance includes the extrapolation.
+#pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
