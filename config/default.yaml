@@ -220,6 +220,7 @@ wires:
   max_alert_distance_m: 10  # m, corridor crossings farther ahead are not alerted
   min_crossing_angle_deg: 25  # deg, a wire closer than this to the walking direction runs along the path: it is a hazard at its near end only while that end is ahead, passed once the user is beside it
   min_alert_crossing_angle_deg: 30  # deg, a wire closer than this to the walking direction does not start an alert: its image runs along the epipolar lines of forward motion, so its depth (and the 3D line itself) is not observable; such lines are edges seen end-on (poles, facade edges near the focus of expansion)
+  untriangulated_alert_min_distance_m: 0  # m, an alert about a wire whose 3D curve has not yet been triangulated from the rays of several views (the parallax of walking) is told only while its crossing is at least this far; nearer, one frame's map depths are too often a line on a wall or the ground behind, or a wire placed too far and told after the user passed it (0 = always told; a trade: fewer false alerts, later or lost true ones)
   passed_margin_m: 0.1  # m, a crossing this far behind the camera counts as passed
   min_start_distance_m: 0.3  # m, a new alert does not start for a wire closer than this along the walking direction (a passed wire seen again overhead; a running alert continues to contact)
   alert_start_hits: 3  # hazardous observations in the last alert_window frames that start an alert

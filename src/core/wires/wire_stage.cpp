@@ -148,6 +148,7 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   nonneg("height_margin_m", p.height_margin_m);
   nonneg("alert_hold_s", p.alert_hold_s);
   nonneg("contact_hold_s", p.contact_hold_s);
+  nonneg("untriangulated_alert_min_distance_m", p.untriangulated_alert_min_distance_m);
   nonneg("isolation_exclude_px", p.isolation_exclude_px);
   positive("track_gate_px", p.track_gate_px);
   positive("ray_angle_sigma_rad", p.ray_angle_sigma_rad);
@@ -1310,7 +1311,14 @@ struct WireStage::Impl {
           t.alert_block |= background_ok ? 0 : 8;
           t.alert_block |= static_cast<int>(t.alert.startBlocks(t.geo, evidence, p));
         }
-        if (on) {
+        // Optionally (untriangulated_alert_min_distance_m > 0), near the user an alert is told
+        // only once the wire's 3D curve came from the rays of several views: one frame's map
+        // depths alone are more often a line on a wall or on the ground behind, or a wire
+        // placed too far (still told after the user passed it). A far crossing is told before.
+        const bool multi_view =
+            t.triangulated || p.untriangulated_alert_min_distance_m <= 0.0 ||
+            t.alert.reported().distance_m >= p.untriangulated_alert_min_distance_m;
+        if (on && multi_view) {
           const HazardGeometry& g = t.alert.reported();
           WireAlertInfo a;
           a.id = t.id;

@@ -672,10 +672,10 @@ namespace {
 // multi-view triangulation) and still report the right distance. With `switching`, the edge
 // detector holds only one of the ridge's two edges in two frames out of three (alternately),
 // as it does on a 1-2 px wire.
-void runWireWithoutUsableDepth(bool switching) {
+void runWireWithoutUsableDepth(bool switching, const WireParams& params = WireParams()) {
   const auto wire = headWire(6.0);
   const CameraModel cam = testing_scene::testCamera();
-  WireStage stage;
+  WireStage stage(params);
   EdgeMap map;
   std::vector<int> chain_object;
   int first_confirmed = -1, first_alert = -1, checked = 0;
@@ -739,6 +739,57 @@ void runWireWithoutUsableDepth(bool switching) {
 TEST(WireStage, FindsAWireWithoutUsableDepthByTriangulation) { runWireWithoutUsableDepth(false); }
 
 TEST(WireStage, TriangulationCopesWithRidgeEdgesComingAndGoing) { runWireWithoutUsableDepth(true); }
+
+// untriangulated_alert_min_distance_m: a triangulated wire is told all the way to contact.
+TEST(WireStage, TriangulatedWireIsToldNearWhenUntriangulatedAlertsAreWithheld) {
+  WireParams p;
+  p.untriangulated_alert_min_distance_m = 6.0;
+  runWireWithoutUsableDepth(false, p);
+}
+
+// untriangulated_alert_min_distance_m only withholds alerts, and only near: what is told is
+// what the default tells, a crossing at least that far is told as by default, and a wire
+// never triangulated (multi-view refinement off here) is not told nearer.
+TEST(WireStage, UntriangulatedAlertsAreWithheldOnlyNear) {
+  auto scene_at = [](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(headWire(9.0), true, true);
+    return s;
+  };
+  WireParams depth_only;
+  depth_only.triangulate = false;
+  WireParams withheld = depth_only;
+  withheld.untriangulated_alert_min_distance_m = 6.0;
+  const int frames = 150;  // 7 m of walking, from 9 m to 2 m before the wire
+  const auto told = walk(frames, scene_at, WalkOptions(), depth_only);
+  const auto gated = walk(frames, scene_at, WalkOptions(), withheld);
+  int far_told = 0;
+  for (int k = 0; k < frames; ++k) {
+    const auto& a = told[k].out.alerts;
+    const auto& b = gated[k].out.alerts;
+    ASSERT_LE(b.size(), a.size()) << "frame " << k;
+    for (const auto& x : b) {
+      bool same = false;
+      for (const auto& y : a) same = same || (x.id == y.id && x.distance_m == y.distance_m);
+      EXPECT_TRUE(same) << "frame " << k;
+    }
+    for (const auto& y : a)
+      if (y.distance_m >= 6.0) {
+        ASSERT_EQ(b.size(), a.size()) << "a far alert must be told, frame " << k;
+        ++far_told;
+      }
+  }
+  EXPECT_GT(far_told, 10);
+  int near_told = 0, near_gated = 0;
+  for (int k = 0; k < frames; ++k) {
+    for (const auto& y : told[k].out.alerts) near_told += y.distance_m < 6.0;
+    for (const auto& y : gated[k].out.alerts) near_gated += y.distance_m < 6.0;
+  }
+  EXPECT_GT(near_told, 50);  // the default tells the wire up to the end of the walk
+  EXPECT_EQ(near_gated, 0);
+}
 
 }  // namespace
 }  // namespace twv

@@ -85,6 +85,12 @@ struct WireParams {
       25.0;  // deg, wire vs walking direction; below: a line along the path, passed once beside it
   double min_alert_crossing_angle_deg =
       30.0;  // deg, wire vs walking direction below which no alert starts (depth unobservable)
+  // m: an alert whose wire's 3D curve has not yet been triangulated from several views is
+  // told only while its crossing is at least this far (0 = always told). Off by default: at
+  // 6 m it cut the false-alert events of the synthetic suite by a quarter (42 -> 31 over
+  // seeds 1-6) but lost wires: 20 -> 18 alerted >= 2 s ahead, and one wire alerted 4.5 s
+  // ahead whose triangulation never passed was not told at all.
+  double untriangulated_alert_min_distance_m = 0.0;
   double passed_margin_m = 0.1;       // m, a crossing this far behind the camera is passed
   double min_start_distance_m = 0.3;  // m, no new alert for a wire closer than this (passed wires)
   int alert_start_hits = 3;           // hazardous observations in the last alert_window frames
@@ -205,6 +211,12 @@ struct WireParams {
       "runs along the epipolar lines of forward motion, so its depth (and the 3D line itself) is "
       "not observable; such lines are edges seen end-on (poles, facade edges near the focus of "
       "expansion)");
+    v("untriangulated_alert_min_distance_m", untriangulated_alert_min_distance_m,
+      "m, an alert about a wire whose 3D curve has not yet been triangulated from the rays of "
+      "several views (the parallax of walking) is told only while its crossing is at least this "
+      "far; nearer, one frame's map depths are too often a line on a wall or the ground behind, "
+      "or a wire placed too far and told after the user passed it (0 = always told; a "
+      "trade: fewer false alerts, later or lost true ones)");
     v("passed_margin_m", passed_margin_m,
       "m, a crossing this far behind the camera counts as passed");
     v("min_start_distance_m", min_start_distance_m,
