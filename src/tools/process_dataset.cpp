@@ -8,9 +8,13 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
+#include <memory>
 #include <numeric>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -27,7 +31,8 @@ namespace {
 const char* kUsage =
     "usage: process_dataset --input PATH --out DIR [--config YAML] [--no-imu]\n"
     "                       [--image-topic T] [--camera-info-topic T] [--imu-topic T]\n"
-    "                       [--max-frames N] [--quiet]\n"
+    "                       [--max-frames N] [--quiet] [--oracle-motion GT.tum [--oracle-after "
+    "S]]\n"
     "Runs the thin_wire_vo pipeline offline (no ROS master), as fast as possible.\n"
     "  --input PATH   rosbag (*.bag), EuRoC/ASL folder (mav0/cam0 + imu0), or a phone\n"
     "                 recording (frames named by timestamp + IMU CSV + camera YAML)\n"
@@ -39,12 +44,21 @@ const char* kUsage =
     "                 message type when the bag has exactly one of each)\n"
     "  --max-frames N stop after N frames given to the pipeline\n"
     "  --quiet        no progress bar\n"
+    "  --oracle-motion GT.tum  diagnostics: from --oracle-after S (default 5) seconds after the\n"
+    "                 first frame, the tracked motion is replaced by the ground-truth camera\n"
+    "                 motion (TUM poses of the camera optical frame, matched by stamp within\n"
+    "                 1 ms) in the map's units (fixed at the first use), so that mapping sees\n"
+    "                 exact motion; OUT/oracle.csv gets, per frame, the tracked motion's error\n"
+    "                 (log |t| ratio, translation direction and rotation, deg) and a summary\n"
+    "                 goes to stderr. Separates tracking errors from mapping errors.\n"
     "Progress (frames, fps, ETA) goes to stderr. Exit status: 0 ok, 1 failure, 2 bad usage.\n";
 
 struct Args {
   std::string input, out, config, image_topic, info_topic, imu_topic;
   bool no_imu = false, quiet = false;
   long max_frames = -1;
+  std::string oracle;  // ground-truth camera poses (TUM) for the motion hook
+  double oracle_after_s = 5.0;
 };
 
 [[noreturn]] void die(int code, const std::string& msg) {
@@ -80,6 +94,14 @@ Args parseArgs(int argc, char** argv) {
       a.no_imu = true;
     } else if (s == "--quiet") {
       a.quiet = true;
+    } else if (s == "--oracle-motion") {
+      a.oracle = value();
+    } else if (s == "--oracle-after") {
+      const std::string v = value();
+      char* end = nullptr;
+      a.oracle_after_s = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(a.oracle_after_s) || a.oracle_after_s < 0)
+        die(2, "--oracle-after needs seconds >= 0, got '" + v + "'");
     } else if (s == "--max-frames") {
       const std::string v = value();
       char* end = nullptr;
@@ -201,6 +223,92 @@ FILE* openOut(const fs::path& p) {
 
 }  // namespace
 
+// --oracle-motion: ground-truth camera motion for the VO's motion hook, and the error of the
+// tracked motion against it.
+struct MotionOracle {
+  std::map<long, Eigen::Isometry3d> T_w_cam;  // key: stamp in 0.1 ms
+  double after_s = 5.0;
+  double first_t = std::numeric_limits<double>::quiet_NaN();
+  double s0 = -1.0;  // m per visual unit, fixed at the first use
+  FILE* csv = nullptr;
+  std::vector<double> log_ratio, dir_deg, rot_deg;
+
+  bool load(const std::string& path, std::string* err) {
+    std::ifstream in(path);
+    if (!in) {
+      *err = "cannot read " + path;
+      return false;
+    }
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream ss(line);
+      double t, x, y, z, qx, qy, qz, qw;
+      if (!(ss >> t >> x >> y >> z >> qx >> qy >> qz >> qw)) continue;
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+      T.translation() = Eigen::Vector3d(x, y, z);
+      T_w_cam[std::lround(t * 1e4)] = T;
+    }
+    if (T_w_cam.empty()) *err = "no TUM pose in " + path;
+    return !T_w_cam.empty();
+  }
+  const Eigen::Isometry3d* at(double t) const {
+    const long k = std::lround(t * 1e4);
+    auto it = T_w_cam.lower_bound(k - 10);  // within 1 ms
+    return it != T_w_cam.end() && it->first <= k + 10 ? &it->second : nullptr;
+  }
+  bool hook(double t_ref, double t_cur, const Eigen::Isometry3d& T_tracked,
+            Eigen::Isometry3d* T_use) {
+    if (std::isnan(first_t)) first_t = t_ref;
+    if (t_cur < first_t + after_s) return false;
+    const Eigen::Isometry3d *a = at(t_cur), *b = at(t_ref);
+    if (!a || !b) return false;
+    const Eigen::Isometry3d T_gt = a->inverse() * *b;  // T_cur_ref, metres
+    const double n_gt = T_gt.translation().norm(), n_tr = T_tracked.translation().norm();
+    if (s0 < 0.0) {
+      if (n_gt < 1e-3 || n_tr < 1e-9) return false;  // no motion to fix the units by
+      s0 = n_gt / n_tr;
+    }
+    if (n_gt > 1e-3 && n_tr > 1e-9) {
+      const double lr = std::log(n_tr * s0 / n_gt);
+      const double dir =
+          std::acos(std::min(
+              1.0, T_tracked.translation().normalized().dot(T_gt.translation().normalized()))) *
+          180.0 / M_PI;
+      const double rot =
+          Eigen::AngleAxisd(T_gt.linear().transpose() * T_tracked.linear()).angle() * 180.0 / M_PI;
+      log_ratio.push_back(lr);
+      dir_deg.push_back(dir);
+      rot_deg.push_back(rot);
+      if (csv) std::fprintf(csv, "%.9f,%.6f,%.4f,%.5f\n", t_cur, lr, dir, rot);
+    }
+    *T_use = T_gt;
+    T_use->translation() /= s0;
+    return true;
+  }
+  void summary() const {
+    const size_t n = log_ratio.size();
+    if (n == 0) {
+      std::fprintf(stderr, "process_dataset: oracle motion never used (no matching GT stamps?)\n");
+      return;
+    }
+    double m = 0.0, q = 0.0, d = 0.0, r = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+      m += log_ratio[i];
+      q += log_ratio[i] * log_ratio[i];
+      d += dir_deg[i];
+      r += rot_deg[i];
+    }
+    m /= n;
+    std::fprintf(stderr,
+                 "process_dataset: oracle motion on %zu frames; tracked vs ground truth per "
+                 "frame: log |t| ratio mean %+.4f sd %.4f, direction %.2f deg, rotation %.3f deg "
+                 "(means)\n",
+                 n, m, std::sqrt(std::max(0.0, q / n - m * m)), d / n, r / n);
+  }
+};
+
 int main(int argc, char** argv) {
   const Args args = parseArgs(argc, argv);
 
@@ -231,6 +339,18 @@ int main(int argc, char** argv) {
     extrinsic_source = "dataset";
   }
   const fs::path out(args.out);
+  std::shared_ptr<MotionOracle> oracle;
+  if (!args.oracle.empty()) {
+    oracle = std::make_shared<MotionOracle>();
+    oracle->after_s = args.oracle_after_s;
+    if (!oracle->load(args.oracle, &err)) die(1, err);
+    oracle->csv = openOut(out / "oracle.csv");
+    std::fprintf(oracle->csv, "t,log_t_ratio,direction_deg,rotation_deg\n");
+    pipeline.setMotionHook(
+        [oracle](double t_ref, double t_cur, const Eigen::Isometry3d& T, Eigen::Isometry3d* T_use) {
+          return oracle->hook(t_ref, t_cur, T, T_use);
+        });
+  }
   FILE* traj = openOut(out / "trajectory.tum");
   FILE* alerts = openOut(out / "alerts.csv");
   FILE* timing = openOut(out / "timing.csv");
@@ -437,6 +557,11 @@ int main(int argc, char** argv) {
   std::fprintf(js, "}\n");
   std::fclose(js);
 
+  if (oracle) {
+    std::fclose(oracle->csv);
+    oracle->csv = nullptr;
+    oracle->summary();
+  }
   if (!reader->error().empty()) die(1, reader->error() + " (outputs written up to it)");
   if (frames_processed == 0)
     die(1, "no frame could be processed (see " + (out / "summary.json").string() + ")");

@@ -158,6 +158,17 @@ expect_fail "empty folder" "$PD" --input "$TMP/emptydir" --out "$TMP/x"
 expect_fail "bad --max-frames" "$PD" --input "$TMP/data/euroc" --out "$TMP/x" --max-frames abc
 expect_fail "missing config" "$PD" --input "$TMP/data/euroc" --out "$TMP/x" --config "$TMP/none.yaml"
 expect_fail "value missing" "$PD" --input
+expect_fail "missing oracle file" "$PD" --input "$TMP/data/euroc" --out "$TMP/x" --oracle-motion "$TMP/none.tum"
+echo "0.0 0 0 0 0 0 0 1" > "$TMP/gt.tum"
+expect_fail "bad --oracle-after" "$PD" --input "$TMP/data/euroc" --out "$TMP/x" --oracle-motion "$TMP/gt.tum" --oracle-after -1
+# --oracle-motion with poses at no frame stamp: runs as without, says so, writes oracle.csv.
+if "$PD" --input "$TMP/data/euroc" --out "$TMP/o9" --oracle-motion "$TMP/gt.tum" --quiet 2> "$TMP/e9" &&
+  grep -q "oracle motion never used" "$TMP/e9" &&
+  [ "$(head -1 "$TMP/o9/oracle.csv")" = "t,log_t_ratio,direction_deg,rotation_deg" ]; then
+  ok "--oracle-motion without matching stamps"
+else
+  bad "--oracle-motion without matching stamps: $(tail -2 "$TMP/e9")"
+fi
 expect_fail "image topic absent" "$PD" --input "$TMP/t.bag" --out "$TMP/x" --image-topic /nope
 "$PD" --help | grep -q "usage: process_dataset" && ok "--help" || bad "--help"
 

@@ -102,6 +102,10 @@ void Pipeline::setImuExtrinsic(const Eigen::Isometry3d& T_cam_imu) {
 
 const Eigen::Isometry3d& Pipeline::imuExtrinsic() const { return impl_->fusion.extrinsic(); }
 
+void Pipeline::setMotionHook(VisualOdometry::MotionHook hook) {
+  impl_->vo.setMotionHook(std::move(hook));
+}
+
 void Pipeline::rescale(double factor) {
   if (!(factor > 0.0) || !std::isfinite(factor)) return;
   impl_->vo.rescale(factor);

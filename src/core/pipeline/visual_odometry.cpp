@@ -24,6 +24,7 @@ struct VisualOdometry::Impl {
   PipelineParams params;
   CameraModel cam;
   bool have_cam = false;
+  MotionHook motion_hook;
   EdgeDetector detector;
   Tracker tracker;
   DepthMapper mapper;
@@ -138,6 +139,8 @@ void VisualOdometry::setGroundHint(const Eigen::Vector3d& down_vis, double scale
     m.height_units = m.params.general.camera_height_m / scale_m_per_unit;
 }
 
+void VisualOdometry::setMotionHook(MotionHook hook) { impl_->motion_hook = std::move(hook); }
+
 void VisualOdometry::rescale(double factor) {
   if (!(factor > 0.0) || !std::isfinite(factor)) return;
   Impl& m = *impl_;
@@ -221,7 +224,13 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
     out->tracking_rms_px = tr.rms_px;
     sw.restart();
     if (ok) {
-      const Eigen::Isometry3d& T_cur_kf = tr.T_cur_prev;
+      Eigen::Isometry3d T_cur_kf = tr.T_cur_prev;
+      if (m.motion_hook) {
+        Eigen::Isometry3d T_use = T_cur_kf;
+        if (m.motion_hook(m.ref.stamp, stamp_s, tr.T_cur_prev, &T_use) &&
+            T_use.matrix().allFinite())
+          T_cur_kf = T_use;
+      }
       MappingStats ms;
       m.setGround(m.T_odom_ref);
       m.mapper.update(m.ref, T_cur_kf, m.cam, &m.work, &ms);

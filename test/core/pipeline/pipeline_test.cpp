@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -293,6 +294,52 @@ TEST(Pipeline, RescaleHookScalesTrajectoryAndDepth) {
   const double t_before = (run.truth[19].translation() - run.truth[9].translation()).norm();
   const double t_after = (run.truth[29].translation() - run.truth[19].translation()).norm();
   EXPECT_NEAR((d_after / t_after) / (d_before / t_before), 2.0, 0.3);
+}
+
+// The motion hook (diagnostics: process_dataset --oracle-motion) sees the tracked motion and
+// can replace it: the trajectory then moves by exactly the motions it returned.
+TEST(Pipeline, MotionHookReplacesTheTrackedMotion) {
+  Runner run;
+  constexpr double kUnitsPerM = 0.5;  // the hook's motions in half metres
+  int calls = 0, replaced = 0;
+  double worst_tracked_dir_deg = 0.0;
+  std::vector<std::pair<double, double>> used;  // (stamp, |t| returned)
+  run.pipe.setMotionHook([&](double t_ref, double t_cur, const Eigen::Isometry3d& T_tracked,
+                             Eigen::Isometry3d* T_use) {
+    ++calls;
+    if (t_cur < 10 * kDt - 1e-9) return false;  // first frames: keep the tracked motion
+    const Eigen::Isometry3d T_true = walkPose(t_cur).inverse() * walkPose(t_ref);
+    if (T_true.translation().norm() > 1e-4 && T_tracked.translation().norm() > 1e-9)
+      worst_tracked_dir_deg = std::max(
+          worst_tracked_dir_deg,
+          std::acos(std::min(
+              1.0, T_true.translation().normalized().dot(T_tracked.translation().normalized()))) *
+              180.0 / M_PI);
+    *T_use = T_true;
+    T_use->translation() *= kUnitsPerM;
+    used.emplace_back(t_cur, T_use->translation().norm());
+    ++replaced;
+    return true;
+  });
+  for (int k = 0; k < 30; ++k) run.frame(k, k * kDt);
+  ASSERT_EQ(run.results.back().state, TrackState::kTracking);
+  EXPECT_GE(calls, 25);
+  EXPECT_EQ(replaced, static_cast<int>(used.size()));
+  ASSERT_GE(replaced, 15);
+  EXPECT_LT(worst_tracked_dir_deg, 60.0);  // the hook saw real tracked motions
+  // Every frame is a keyframe: consecutive poses differ by exactly the returned motion.
+  int checked = 0;
+  for (size_t i = 1; i < run.results.size(); ++i) {
+    for (const auto& u : used) {
+      if (std::abs(u.first - run.results[i].stamp) > 1e-9) continue;
+      const double step =
+          (run.results[i].T_odom_cam.translation() - run.results[i - 1].T_odom_cam.translation())
+              .norm();
+      EXPECT_NEAR(step, u.second, 1e-6 + 1e-6 * u.second) << "frame " << i;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 15);
 }
 
 TEST(Pipeline, ParametersReflectTrackingAndMapping) {

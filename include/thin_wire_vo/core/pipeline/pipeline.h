@@ -12,6 +12,7 @@
 #include "thin_wire_vo/core/common/params.h"
 #include "thin_wire_vo/core/pipeline/pipeline_params.h"
 #include "thin_wire_vo/core/pipeline/types.h"
+#include "thin_wire_vo/core/pipeline/visual_odometry.h"
 
 namespace twv {
 
@@ -48,6 +49,9 @@ class Pipeline {
   // Global scale hook: multiplies the VO's translations by `factor` and divides its inverse
   // depths by it (the IMU fusion follows), so that map and trajectory stay consistent.
   void rescale(double factor);
+
+  // Diagnostics only: see VisualOdometry::setMotionHook (motions in visual units).
+  void setMotionHook(VisualOdometry::MotionHook hook);
 
   // Edge map of the last processed frame (points with depth, labels).
   const EdgeMap& edges() const;

@@ -4,6 +4,7 @@
 // IMU (gravity, metric scale, rotation prior) and the wire stage on top.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
@@ -47,6 +48,15 @@ class VisualOdometry {
 
   // Multiplies all translations by `factor` and divides all inverse depths by it.
   void rescale(double factor);
+
+  // Diagnostics (separating tracking errors from mapping errors): called after each
+  // successful tracking with the stamps of the reference frame and of the image and the
+  // tracked motion T_cur_ref (visual units). Returning true with *T_use replaces that motion
+  // for mapping and the pose (e.g. ground-truth motion in the map's units). Empty = none.
+  using MotionHook =
+      std::function<bool(double t_ref_s, double t_cur_s, const Eigen::Isometry3d& T_cur_ref_tracked,
+                         Eigen::Isometry3d* T_cur_ref_use)>;
+  void setMotionHook(MotionHook hook);
 
   // Edge map of the last processed frame (points with depth, labels); the mutable one
   // lets the wire stage write its labels.
