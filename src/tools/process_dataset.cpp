@@ -8,18 +8,17 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <limits>
 #include <map>
 #include <memory>
 #include <numeric>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "thin_wire_vo/config/config.h"
 #include "thin_wire_vo/core/common/timing.h"
+#include "thin_wire_vo/core/eval/io.h"
 #include "thin_wire_vo/core/pipeline/pipeline.h"
 #include "thin_wire_vo/dataset/dataset.h"
 
@@ -226,45 +225,35 @@ FILE* openOut(const fs::path& p) {
 // --oracle-motion: ground-truth camera motion for the VO's motion hook, and the error of the
 // tracked motion against it.
 struct MotionOracle {
-  std::map<long, Eigen::Isometry3d> T_w_cam;  // key: stamp in 0.1 ms
+  eval::Trajectory gt;  // T_world_cam, sorted by t
   double after_s = 5.0;
   double first_t = std::numeric_limits<double>::quiet_NaN();
   double s0 = -1.0;  // m per visual unit, fixed at the first use
   FILE* csv = nullptr;
-  std::vector<double> log_ratio, dir_deg, rot_deg;
+  // Sums over the frames compared: count, log |t| ratio and its square, direction and
+  // rotation errors (deg).
+  size_t n = 0;
+  double sum_lr = 0.0, sum_lr2 = 0.0, sum_dir = 0.0, sum_rot = 0.0;
 
-  bool load(const std::string& path, std::string* err) {
-    std::ifstream in(path);
-    if (!in) {
-      *err = "cannot read " + path;
-      return false;
-    }
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream ss(line);
-      double t, x, y, z, qx, qy, qz, qw;
-      if (!(ss >> t >> x >> y >> z >> qx >> qy >> qz >> qw)) continue;
-      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
-      T.translation() = Eigen::Vector3d(x, y, z);
-      T_w_cam[std::lround(t * 1e4)] = T;
-    }
-    if (T_w_cam.empty()) *err = "no TUM pose in " + path;
-    return !T_w_cam.empty();
+  // Ground-truth pose within 1 ms of t, or nullptr.
+  const eval::StampedPose* at(double t) const {
+    auto it = std::lower_bound(gt.begin(), gt.end(), t - 1e-3,
+                               [](const eval::StampedPose& p, double v) { return p.t < v; });
+    return it != gt.end() && it->t <= t + 1e-3 ? &*it : nullptr;
   }
-  const Eigen::Isometry3d* at(double t) const {
-    const long k = std::lround(t * 1e4);
-    auto it = T_w_cam.lower_bound(k - 10);  // within 1 ms
-    return it != T_w_cam.end() && it->first <= k + 10 ? &it->second : nullptr;
+  static Eigen::Isometry3d pose(const eval::StampedPose& p) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = p.q.toRotationMatrix();
+    T.translation() = p.p;
+    return T;
   }
   bool hook(double t_ref, double t_cur, const Eigen::Isometry3d& T_tracked,
             Eigen::Isometry3d* T_use) {
     if (std::isnan(first_t)) first_t = t_ref;
     if (t_cur < first_t + after_s) return false;
-    const Eigen::Isometry3d *a = at(t_cur), *b = at(t_ref);
+    const eval::StampedPose *a = at(t_cur), *b = at(t_ref);
     if (!a || !b) return false;
-    const Eigen::Isometry3d T_gt = a->inverse() * *b;  // T_cur_ref, metres
+    const Eigen::Isometry3d T_gt = pose(*a).inverse() * pose(*b);  // T_cur_ref, metres
     const double n_gt = T_gt.translation().norm(), n_tr = T_tracked.translation().norm();
     if (s0 < 0.0) {
       if (n_gt < 1e-3 || n_tr < 1e-9) return false;  // no motion to fix the units by
@@ -278,9 +267,11 @@ struct MotionOracle {
           180.0 / M_PI;
       const double rot =
           Eigen::AngleAxisd(T_gt.linear().transpose() * T_tracked.linear()).angle() * 180.0 / M_PI;
-      log_ratio.push_back(lr);
-      dir_deg.push_back(dir);
-      rot_deg.push_back(rot);
+      ++n;
+      sum_lr += lr;
+      sum_lr2 += lr * lr;
+      sum_dir += dir;
+      sum_rot += rot;
       if (csv) std::fprintf(csv, "%.9f,%.6f,%.4f,%.5f\n", t_cur, lr, dir, rot);
     }
     *T_use = T_gt;
@@ -288,24 +279,16 @@ struct MotionOracle {
     return true;
   }
   void summary() const {
-    const size_t n = log_ratio.size();
     if (n == 0) {
       std::fprintf(stderr, "process_dataset: oracle motion never used (no matching GT stamps?)\n");
       return;
     }
-    double m = 0.0, q = 0.0, d = 0.0, r = 0.0;
-    for (size_t i = 0; i < n; ++i) {
-      m += log_ratio[i];
-      q += log_ratio[i] * log_ratio[i];
-      d += dir_deg[i];
-      r += rot_deg[i];
-    }
-    m /= n;
+    const double m = sum_lr / n;
     std::fprintf(stderr,
                  "process_dataset: oracle motion on %zu frames; tracked vs ground truth per "
                  "frame: log |t| ratio mean %+.4f sd %.4f, direction %.2f deg, rotation %.3f deg "
                  "(means)\n",
-                 n, m, std::sqrt(std::max(0.0, q / n - m * m)), d / n, r / n);
+                 n, m, std::sqrt(std::max(0.0, sum_lr2 / n - m * m)), sum_dir / n, sum_rot / n);
   }
 };
 
@@ -343,7 +326,8 @@ int main(int argc, char** argv) {
   if (!args.oracle.empty()) {
     oracle = std::make_shared<MotionOracle>();
     oracle->after_s = args.oracle_after_s;
-    if (!oracle->load(args.oracle, &err)) die(1, err);
+    if (!eval::readTum(args.oracle, &oracle->gt, &err)) die(1, err);
+    if (oracle->gt.empty()) die(1, "no TUM pose in " + args.oracle);
     oracle->csv = openOut(out / "oracle.csv");
     std::fprintf(oracle->csv, "t,log_t_ratio,direction_deg,rotation_deg\n");
     pipeline.setMotionHook(
