@@ -146,6 +146,14 @@ imu:
   accel_bias_sigma_mps2: 0.2  # m/s^2, prior sigma of the accelerometer bias
   scale_refine_gravity: true  # estimate a small tilt of gravity together with the scale
   gravity_tilt_sigma_deg: 2  # deg, prior sigma of the gravity tilt
+  velocity_prior: false  # track each frame with a translation prior from the IMU velocity filter (accelerometer-propagated metric velocity corrected by the visual displacements) instead of constant velocity
+  velocity_random_walk_mps_sqrts: 0.1  # m/s/sqrt(s), velocity random walk of the filter (accelerometer noise, bias, gravity tilt)
+  velocity_meas_sigma_rel: 0.2  # noise of one frame's visual velocity relative to the speed
+  velocity_meas_sigma_mps: 0.05  # m/s, floor of the noise of one frame's visual velocity
+  velocity_max_dead_reckoning_s: 0.5  # s without an accepted visual measurement after which the velocity filter resets
+  motion_prior_sigma_gain: 1  # factor on the sigma of the predicted displacement used as the tracking prior
+  motion_prior_min_sigma_m: 0.001  # m, floor of the tracking prior's sigma per frame
+  motion_prior_scale_follow_s: 0  # s, time constant with which the tracking prior's reference scale (m per visual unit) follows the scale estimate; a held reference pulls a drifting map back; 0 = the current estimate
   T_cam_imu: ""  # IMU pose in the camera frame 'x y z qx qy qz qw' (m), used when no dataset/tf extrinsic; empty = identity
 ground:
   min_depression_deg: 8  # deg, a ground candidate is seen at least this far below the horizon

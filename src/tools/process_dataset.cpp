@@ -346,7 +346,7 @@ int main(int argc, char** argv) {
                "chains,wire_candidate_points,tracked_points,matched_points,edge_threshold,"
                "tracking_quality,state,scale,scale_source,scale_confidence,gravity_known,"
                "imu_active,camera_height_m,alerts,rotation_prior,keyframe,scale_imu,scale_height,"
-               "ground_height_m,wires\n");
+               "ground_height_m,wires,motion_prior\n");
 
   Progress progress(!args.quiet, args.max_frames > 0
                                      ? std::min<int>(reader->framesExpected(), args.max_frames)
@@ -423,7 +423,7 @@ int main(int argc, char** argv) {
     std::fprintf(
         timing,
         "%.9f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d,%d,%d,%.4f,%.4f,%d,%.9g,%d,%.4f,%d,"
-        "%d,%s,%zu,%d,%d,%s,%s,%s,%zu\n",
+        "%d,%s,%zu,%d,%d,%s,%s,%s,%zu,%d\n",
         res.stamp, T.edges, T.tracking, T.mapping, T.imu, T.wires, T.total, read_ms,
         res.edge_points, res.chains, res.wire_candidate_points, res.tracked_points,
         res.matched_points, res.edge_threshold, res.tracking_quality, static_cast<int>(res.state),
@@ -434,7 +434,7 @@ int main(int argc, char** argv) {
         std::isfinite(res.scale_imu) ? jnum(res.scale_imu).c_str() : "",
         std::isfinite(res.scale_height) ? jnum(res.scale_height).c_str() : "",
         std::isfinite(res.ground_height_m) ? jnum(res.ground_height_m).c_str() : "",
-        res.wires.size());
+        res.wires.size(), res.motion_prior ? 1 : 0);
     st_edges.push_back(T.edges);
     st_tracking.push_back(T.tracking);
     st_mapping.push_back(T.mapping);

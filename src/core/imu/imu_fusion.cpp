@@ -27,7 +27,8 @@ ImuFusion::ImuFusion(const ImuParams& imu, const GroundParams& ground, const Imu
       init_(imu),
       bias_(imu),
       scale_(imu),
-      ground_(ground) {
+      ground_(ground),
+      vel_(imu) {
   st_.R_odom_vis = levelOdom();
   Eigen::Isometry3d T;
   std::string err;
@@ -110,7 +111,7 @@ bool ImuFusion::alignGravity(double t_cam, const Eigen::Matrix3d& R_vis_cam) {
     P_up_.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * s0 * s0;
     P_up_.bottomRightCorner<3, 3>() = bias_.covariance();
   }
-  have_c_ = false;
+  have_c_ = have_c_scale_ = false;
   st_.gravity_known = true;
   st_.gravity_from_still = g.from_still;
   // The ground filter and the scale trajectory were in the unaligned frame.
@@ -360,6 +361,10 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
   }
   // Camera position in odom (visual units) integrated from the VO increments, so that a tilt
   // correction of R_odom_vis does not move the past (the pipeline integrates odom the same way).
+  const Eigen::Vector3d c_prev_odom = c_odom_;
+  // The edges' own displacement from the last frame (translation prior removed), if given.
+  const bool vis_disp = have_vis_disp_ && have_prev_ && std::abs(vis_disp_from_ - t_prev_) < 1e-9;
+  have_vis_disp_ = false;
   if (ok) {
     const Eigen::Vector3d p = T_vis_cam.translation();
     if (have_c_ && prev_ok_ && have_prev_) {
@@ -387,13 +392,27 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
   } else {
     aid_hist_.clear();
   }
+  // With the translation prior the tracked poses follow the IMU's own prediction (in the
+  // scale in use): the scale estimator must see what the edges alone measured, else it only
+  // confirms its estimate. It integrates the visual displacements instead.
+  if (ok && prev_ok_ && have_prev_ && have_c_scale_) {
+    c_scale_ += vis_disp ? Eigen::Vector3d(st_.R_odom_vis * vis_disp_)
+                         : Eigen::Vector3d(c_odom_ - c_prev_odom);
+  } else {
+    c_scale_ = c_odom_;
+  }
+  have_c_scale_ = ok;
   if (st_.gravity_known && ok) {
     const Eigen::Matrix3d R_odom_cam = st_.R_odom_vis * T_vis_cam.linear();
-    scale_.addFrame(t, c_odom_, R_odom_cam, (prev_ok_ && have_interval) ? d : ImuDelta());
+    scale_.addFrame(t, ip_.velocity_prior ? c_scale_ : c_odom_, R_odom_cam,
+                    (prev_ok_ && have_interval) ? d : ImuDelta());
   } else if (!ok) {
     scale_.breakTrajectory();
   }
   st_.imu_scale = scale_.estimate();
+  updateVelocity(t, T_vis_cam, ok && have_c_, have_interval ? d : ImuDelta(),
+                 vis_disp ? Eigen::Vector3d(st_.R_odom_vis * vis_disp_)
+                          : Eigen::Vector3d(c_odom_ - c_prev_odom));
 
   // Ground plane.
   if (points_vis && ok) {
@@ -502,7 +521,65 @@ void ImuFusion::chooseScale() {
   st_.ground_height_m = g.valid ? st_.scale * g.ground_z_vis : kNan;
 }
 
+void ImuFusion::setVisualDisplacement(double t_from, const Eigen::Vector3d& dc_vis) {
+  have_vis_disp_ = std::isfinite(t_from) && dc_vis.allFinite();
+  vis_disp_from_ = t_from;
+  vis_disp_ = dc_vis;
+}
+
+void ImuFusion::updateVelocity(double t, const Eigen::Isometry3d& T_vis_cam, bool ok,
+                               const ImuDelta& d, const Eigen::Vector3d& dc_odom) {
+  const ScaleEstimate& se = st_.imu_scale;
+  if (!ip_.velocity_prior || !ok || !prev_ok_ || !have_prev_ || !d.valid() ||
+      d.accel_saturated > 0 || !st_.gravity_known || !se.valid || !(se.scale > 0.0)) {
+    vel_.reset();
+  } else {
+    const Eigen::Matrix3d R_ci = T_cam_imu_.linear();
+    const Eigen::Vector3d t_ci = T_cam_imu_.translation();
+    const Eigen::Matrix3d R_odom_cam_j = st_.R_odom_vis * T_vis_cam_prev_.linear();
+    const Eigen::Matrix3d R_odom_cam_k = st_.R_odom_vis * T_vis_cam.linear();
+    // IMU displacement = metric camera displacement + change of the lever arm.
+    const Eigen::Vector3d dp_imu = se.scale * dc_odom + (R_odom_cam_k - R_odom_cam_j) * t_ci;
+    vel_.step(R_odom_cam_j * R_ci, d, scale_.gravityOdom(), se.accel_bias, &dp_imu);
+    const double tau = ip_.motion_prior_scale_follow_s;
+    if (!(s_ref_ > 0.0) || !(tau > 0.0))
+      s_ref_ = se.scale;
+    else
+      s_ref_ *= std::exp(std::min(1.0, d.dt_s / tau) * std::log(se.scale / s_ref_));
+    R_odom_cam_vel_ = R_odom_cam_k;
+    t_vel_ = t;
+  }
+  st_.velocity_valid = vel_.valid();
+  st_.v_imu_odom_mps = vel_.velocity();
+  st_.velocity = vel_.stats();
+}
+
+bool ImuFusion::motionPrior(double t_prev, double t_cur, Eigen::Vector3d* dc_vis,
+                            double* sigma_vis) const {
+  const ScaleEstimate& se = st_.imu_scale;
+  if (!ip_.velocity_prior || !opt_.use_imu || !vel_.valid() || std::abs(t_prev - t_vel_) > 1e-9 ||
+      !(t_cur > t_prev) || !se.valid || !(se.scale > 0.0))
+    return false;
+  const ImuDelta d = buf_.integrate(t_prev, t_cur, gyroBias(), Eigen::Vector3d::Zero());
+  if (!d.valid() || d.accel_saturated > 0) return false;
+  const Eigen::Matrix3d R_ci = T_cam_imu_.linear();
+  const Eigen::Vector3d t_ci = T_cam_imu_.translation();
+  Eigen::Vector3d dp_imu;
+  double sig_m = 0.0;
+  if (!vel_.predictDisplacement(R_odom_cam_vel_ * R_ci, d, scale_.gravityOdom(), se.accel_bias,
+                                &dp_imu, &sig_m))
+    return false;
+  const Eigen::Matrix3d R_odom_cam_cur = R_odom_cam_vel_ * d.rotationCam(R_ci);
+  const Eigen::Vector3d dc_m = dp_imu - (R_odom_cam_cur - R_odom_cam_vel_) * t_ci;
+  const double s = s_ref_ > 0.0 ? s_ref_ : se.scale;
+  *dc_vis = st_.R_odom_vis.transpose() * dc_m / s;
+  const double sig = std::max(ip_.motion_prior_min_sigma_m, ip_.motion_prior_sigma_gain * sig_m);
+  *sigma_vis = sig / s;
+  return dc_vis->allFinite() && std::isfinite(*sigma_vis);
+}
+
 void ImuFusion::resetVisual() {
+  vel_.reset();
   st_.gravity_known = false;  // R_odom_vis is kept: the VO frame continues (no jump)
   scale_.breakTrajectory();
   ground_.reset();
@@ -511,7 +588,7 @@ void ImuFusion::resetVisual() {
   have_first_frame_ = false;
   t_last_imu_seen_cam_ = -1e300;
   up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
-  have_c_ = false;
+  have_c_ = have_c_scale_ = false;
   aid_hist_.clear();
 }
 
@@ -524,6 +601,8 @@ void ImuFusion::rescaleVisual(double factor) {
   st_.ground = ground_.current();
   T_vis_cam_prev_.translation() *= factor;
   c_odom_ *= factor;
+  c_scale_ *= factor;
+  s_ref_ /= factor;
   for (AidFrame& a : aid_hist_) a.c_odom_vis *= factor;
   st_.median_range_vis *= factor;
   st_.camera_odom_vis = c_odom_;
@@ -542,11 +621,14 @@ void ImuFusion::reset() {
   last_still_update_imu_ = -1e300;
   t_last_imu_seen_cam_ = -1e300;
   up_vis_guess_ = Eigen::Vector3d(0, -1, 0);
-  attitude_ok_ = have_c_ = false;
+  attitude_ok_ = have_c_ = have_c_scale_ = false;
   P_up_.setZero();
   var_plain_ = kInitVarPlain;
   var_aided_ = kInitVarAided;
   aid_hist_.clear();
+  vel_.reset();
+  have_vis_disp_ = false;
+  s_ref_ = std::numeric_limits<double>::quiet_NaN();
 }
 
 void ImuFusion::fill(FrameResult* out) const {

@@ -181,9 +181,19 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
         fs.scale_source != ScaleSource::kNone ? fs.scale : std::numeric_limits<double>::quiet_NaN();
     m.vo.setGroundHint(down_vis, scale);
   }
+  // Translation prior from the IMU velocity (imu/velocity_prior), from the last frame.
+  if (m.params.general.use_imu) {
+    Eigen::Vector3d dc_vis;
+    double sigma_vis = 0.0;
+    const double t_last = m.fusion.state().t_cam;
+    if (m.fusion.motionPrior(t_last, stamp_s, &dc_vis, &sigma_vis))
+      m.vo.setTranslationPrior(t_last, dc_vis, sigma_vis);
+  }
   double imu_ms = sw.ms();
 
   m.vo.processFrame(stamp_s, gray, out);
+  if (out->visual_displacement_valid)
+    m.fusion.setVisualDisplacement(out->visual_from_s, out->visual_displacement_vis);
   const Eigen::Isometry3d T_vis_cam = out->T_odom_cam;
   const Eigen::Vector3d v_vis = out->v_odom_mps;
   const bool tracked = out->state == TrackState::kTracking;

@@ -52,6 +52,11 @@ struct VisualOdometry::Impl {
   double carried_inv_depth;                  // median inverse depth carried across re-inits
   RotationPrior prior;
   bool have_prior = false;
+  // Translation prior for the next frame: displacement from t_prior_from (VO frame).
+  bool have_t_prior = false;
+  double t_prior_from = 0.0;
+  Eigen::Vector3d t_prior_dc = Eigen::Vector3d::Zero();
+  double t_prior_sigma = 0.0;
   // Ground prior: down in the VO frame, camera height in visual units (<= 0 = unknown).
   Eigen::Vector3d down_vis = Eigen::Vector3d::UnitY();
   double height_units;
@@ -61,6 +66,7 @@ struct VisualOdometry::Impl {
     ever_tracked = false;
     have_motion = false;
     have_prior = false;
+    have_t_prior = false;
     ref.has_depth = false;
     boot.stop();
   }
@@ -126,6 +132,16 @@ void VisualOdometry::setRotationPrior(const Eigen::Matrix3d& R_prev_cur, double 
   impl_->prior.R_prev_cur = R_prev_cur;
   impl_->prior.weight = std::max(0.0, weight);
   impl_->have_prior = R_prev_cur.allFinite() && std::isfinite(weight);
+}
+
+void VisualOdometry::setTranslationPrior(double t_from_s, const Eigen::Vector3d& dc_vis,
+                                         double sigma_vis) {
+  Impl& m = *impl_;
+  m.have_t_prior =
+      std::isfinite(t_from_s) && dc_vis.allFinite() && std::isfinite(sigma_vis) && sigma_vis > 0.0;
+  m.t_prior_from = t_from_s;
+  m.t_prior_dc = dc_vis;
+  m.t_prior_sigma = sigma_vis;
 }
 
 double VisualOdometry::trackingReferenceStamp() const {
@@ -203,8 +219,24 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
     }
     const double tp_scale =
         m.have_motion && m.motion_dt > 0 ? std::max(1.0, dt_last / m.motion_dt) : 1.0;
+    // Translation prior (IMU velocity): this camera's centre in the keyframe is the last
+    // tracked one's plus the predicted displacement; the guess takes it too.
+    TranslationPrior tprior;
+    const bool use_t_prior =
+        m.have_t_prior && std::abs(m.t_prior_from - m.last_tracked_stamp) < 1e-9 && dt_last > 0;
+    // Centre of the last tracked camera in the keyframe and R_kf_vis, for the displacements.
+    const Eigen::Vector3d c_last_kf = m.T_last_kf.inverse().translation();
+    const Eigen::Matrix3d R_kf_vis = m.T_odom_ref.linear().transpose();
+    if (use_t_prior) {
+      const Eigen::Vector3d c_cur_kf = c_last_kf + R_kf_vis * m.t_prior_dc;
+      guess.translation() = -(guess.linear() * c_cur_kf);
+      tprior.t_cur_prev = guess.translation();
+      tprior.weight = 1.0 / (m.t_prior_sigma * m.t_prior_sigma);
+    }
     TrackingResult tr;
-    bool ok = m.tracker.track(m.ref, m.work, m.cam, guess, prior, &tr, tp_scale);
+    bool ok = m.tracker.track(m.ref, m.work, m.cam, guess, prior, &tr, tp_scale,
+                              use_t_prior ? &tprior : nullptr);
+    out->motion_prior = use_t_prior;
     if (!ok && m.params.vo.retry_without_prior && (m.have_motion || prior)) {
       // The motion model may be what failed (sudden stop, turn): retry from the last
       // tracked pose without velocity, then from the keyframe itself.
@@ -215,6 +247,7 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
                            tp_scale * 4))) {
         tr = tr2;
         ok = true;
+        out->motion_prior = false;
       }
     }
     out->times.tracking = sw.ms();
@@ -265,6 +298,13 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
         out->bootstrapped = bootstrapped;
       }
       rel_cov = tr.cov;
+      if (!bootstrapped && dt_last > 0 && T_cur_kf.isApprox(tr.T_cur_prev)) {
+        // What the edges alone say about the displacement (the prior removed), in the VO frame.
+        const Eigen::Vector3d c_cur_kf = tr.T_cur_prev_visual.inverse().translation();
+        out->visual_displacement_vis = R_kf_vis.transpose() * (c_cur_kf - c_last_kf);
+        out->visual_from_s = m.last_tracked_stamp;
+        out->visual_displacement_valid = out->visual_displacement_vis.allFinite();
+      }
       m.T_odom_last = T_odom_cur;
       m.last_tracked_stamp = stamp_s;
       m.ever_tracked = true;
@@ -308,6 +348,7 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
     out->times.mapping = sw.ms();
   }
   m.have_prior = false;  // a prior is valid for one frame only
+  m.have_t_prior = false;
 
   // Pose, velocity and covariance outputs.
   out->T_odom_cam = m.T_odom_last;

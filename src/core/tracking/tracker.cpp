@@ -220,7 +220,8 @@ void Tracker::evaluate(const VoFrame& cur, const Eigen::Isometry3d& T, int count
 
 bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& cam,
                     const Eigen::Isometry3d& T_guess, const RotationPrior* rot_prior,
-                    TrackingResult* out, double translation_prior_scale) {
+                    TrackingResult* out, double translation_prior_scale,
+                    const TranslationPrior* t_prior) {
   *out = TrackingResult();
   cam_ = cam;
   if (!prev.has_depth || prev.normal.size() != prev.edges.points.size() ||
@@ -247,10 +248,14 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
   if (use_prior) R_cur_prev_prior = rot_prior->R_prev_cur.transpose();
 
   Eigen::Isometry3d T = T_guess;
-  const Eigen::Vector3d t_guess = T_guess.translation();
+  Eigen::Vector3d t_guess = T_guess.translation();
   double w_t = 0.0;  // information of the translation prior, 1/unit^2
-  if (params_.translation_prior_sigma_rel > 0.0 && median_rho_ > 0.0 &&
-      translation_prior_scale > 0.0) {
+  if (t_prior && t_prior->weight > 0.0 && std::isfinite(t_prior->weight) &&
+      t_prior->t_cur_prev.allFinite()) {
+    t_guess = t_prior->t_cur_prev;
+    w_t = t_prior->weight;
+  } else if (params_.translation_prior_sigma_rel > 0.0 && median_rho_ > 0.0 &&
+             translation_prior_scale > 0.0) {
     const double sig = params_.translation_prior_sigma_rel * translation_prior_scale / median_rho_;
     w_t = 1.0 / (sig * sig);
   }
@@ -328,6 +333,21 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
   }
 
   out->T_cur_prev = T;
+  out->T_cur_prev_visual = T;
+  if (w_t > 0.0 && e.matched >= 6) {
+    // Remove the translation prior: Newton step of the remaining cost (edges + rotation
+    // prior) from the solution, where its gradient is minus the translation prior's.
+    const Eigen::Vector3d t = T.translation();
+    Eigen::Matrix<double, 3, 6> J;
+    J.leftCols<3>().setIdentity();
+    J.rightCols<3>() = -skew(t);
+    const Vector6d g_p = w_t * J.transpose() * (t - t_guess);
+    Matrix6d H = e.H;
+    if (use_prior) H.bottomRightCorner<3, 3>() += rot_prior->weight * Eigen::Matrix3d::Identity();
+    for (int k = 0; k < 6; ++k) H(k, k) += 1e-12 + 1e-9 * H.trace();
+    const Vector6d dx = H.ldlt().solve(g_p);
+    if (dx.allFinite()) out->T_cur_prev_visual = expSE3(dx) * T;
+  }
   out->used_points = e.used;
   out->matched_points = e.matched;
   out->inliers = e.inliers;

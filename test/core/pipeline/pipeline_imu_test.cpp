@@ -121,6 +121,42 @@ TEST(PipelineImu, GravityAlignedOdomAndGyroPrior) {
   EXPECT_TRUE(r.results.back().imu_warning.empty()) << r.results.back().imu_warning;
 }
 
+// imu/velocity_prior: once gravity and the metric scale are known, frames are tracked with
+// the velocity filter's translation prior; an IMU gap switches it off (the constant-velocity
+// guess takes over) without losing tracking, and it comes back after the gap.
+TEST(PipelineImu, VelocityPriorIsUsedAndSurvivesAnImuGap) {
+  PipelineParams p;
+  p.imu.velocity_prior = true;
+  const double gap0 = 5.0, gap1 = 5.4;
+  const ImuRun r = run(p, 7.0, [&](double, std::vector<ImuSample>* b) {
+    b->erase(std::remove_if(b->begin(), b->end(),
+                            [&](const ImuSample& s) { return s.t > gap0 && s.t < gap1; }),
+             b->end());
+  });
+  int tracked = 0, before = 0, frames_before = 0, in_gap = 0, after = 0;
+  double first_prior = -1.0;
+  for (const FrameResult& x : r.results) {
+    tracked += x.state == TrackState::kTracking;
+    if (x.motion_prior && first_prior < 0) first_prior = x.stamp;
+    if (x.stamp > 4.0 && x.stamp < gap0) {
+      ++frames_before;
+      before += x.motion_prior;
+    }
+    if (x.stamp > gap0 + 0.05 && x.stamp < gap1) in_gap += x.motion_prior;
+    if (x.stamp > gap1 + 0.5) after += x.motion_prior;
+  }
+  std::printf(
+      "tracked %d/%d, velocity prior from %.2f s, %d/%d frames in 4-5 s, %d in the gap, "
+      "%d after\n",
+      tracked, r.processed, first_prior, before, frames_before, in_gap, after);
+  ASSERT_EQ(r.processed, static_cast<int>(7.0 / kFrameDt));
+  EXPECT_GE(tracked, r.processed - 3);
+  ASSERT_GT(first_prior, 0.0);
+  EXPECT_GE(before, frames_before - 3);
+  EXPECT_EQ(in_gap, 0);
+  EXPECT_GT(after, 10);
+}
+
 TEST(PipelineImu, NoImuAlthoughUseImuRunsVisualOnlyWithWarning) {
   PipelineParams p;
   p.general.use_imu = true;

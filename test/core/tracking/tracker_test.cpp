@@ -144,6 +144,35 @@ TEST(Tracker, RotationPriorRescuesVeryLargeRotation) {
   expectRecovered(T, r);
 }
 
+// A tight translation prior that is wrong pulls the estimate; the visual-only motion the
+// tracker reports (the prior removed by one Gauss-Newton step) is the edges' answer.
+TEST(Tracker, TranslationPriorAndVisualOnlyMotion) {
+  const Eigen::Isometry3d T = motion({0.3, 1.0, 0.2}, 1.0, {0.03, -0.01, 0.08});
+  Case c;
+  makeCase(11, T, &c);
+  Tracker tr;
+  TrackingResult free_r;
+  tr.track(c.prev, c.cur, c.cam, Eigen::Isometry3d::Identity(), nullptr, &free_r);
+  ASSERT_TRUE(free_r.ok);
+  // Without a prior the visual-only motion is the solution itself.
+  EXPECT_TRUE(free_r.T_cur_prev_visual.isApprox(free_r.T_cur_prev));
+
+  TranslationPrior tp;
+  const Eigen::Vector3d t_wrong = T.translation() + Eigen::Vector3d(0.02, 0.0, -0.03);
+  tp.t_cur_prev = t_wrong;
+  tp.weight = 1.0 / (2e-4 * 2e-4);  // 0.2 mm sigma: dominates the noise-free edges
+  Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
+  guess.translation() = t_wrong;
+  TrackingResult r;
+  tr.track(c.prev, c.cur, c.cam, guess, nullptr, &r, 1.0, &tp);
+  ASSERT_TRUE(r.ok) << r.failure;
+  const double err_post = (r.T_cur_prev.translation() - T.translation()).norm();
+  const double err_vis = (r.T_cur_prev_visual.translation() - T.translation()).norm();
+  EXPECT_GT(err_post, 0.01);  // pulled over 10 of the 36 mm towards the prior
+  EXPECT_LT(err_vis, 0.3 * err_post) << err_post << " " << err_vis;
+  EXPECT_LT(rotationErrorDeg(r.T_cur_prev_visual.linear(), T.linear()), 0.1);
+}
+
 // Noisy inverse depths (errors-in-variables) shrink a least-squares translation by about
 // sigma^2 / rho^2; every frame's shrink shrinks the map and the VO's scale drifts. With the
 // gyro rotation prior the corrected score (depth_noise_correction) removes most of it.

@@ -26,6 +26,7 @@
 #include "thin_wire_vo/core/imu/imu_init.h"
 #include "thin_wire_vo/core/imu/imu_params.h"
 #include "thin_wire_vo/core/imu/scale_estimator.h"
+#include "thin_wire_vo/core/imu/velocity_filter.h"
 #include "thin_wire_vo/core/pipeline/types.h"
 
 namespace twv {
@@ -62,6 +63,11 @@ struct ImuFusionState {
   // each frame), the frame of the ground estimate and of the scale estimator.
   Eigen::Vector3d camera_odom_vis = Eigen::Vector3d::Zero();
 
+  // Velocity filter (ImuParams::velocity_prior): IMU velocity in odom (m/s) at this frame.
+  bool velocity_valid = false;
+  Eigen::Vector3d v_imu_odom_mps = Eigen::Vector3d::Zero();
+  VelocityFilterStats velocity;
+
   ImuBufferStats buffer;
   std::string warning;  // empty when all is well; one line otherwise
 };
@@ -88,6 +94,18 @@ class ImuFusion {
   // false when the IMU does not cover the interval (gap, not yet received, no data).
   bool rotationPrior(double t_prev_cam, double t_cur_cam, Eigen::Matrix3d* R_prev_cur,
                      ImuDeltaStatus* status = nullptr) const;
+
+  // Translation prior for tracking the image at t_cur_cam from the last updated frame
+  // (stamp t_prev_cam, must be the last update() and tracked): the camera displacement in the
+  // VO frame (visual units) predicted by the velocity filter, and its 1-sigma per axis
+  // (visual units). false when velocity_prior is off or the filter, the scale or the IMU
+  // interval is not available.
+  bool motionPrior(double t_prev_cam, double t_cur_cam, Eigen::Vector3d* dc_vis,
+                   double* sigma_vis) const;
+  // Before update(): the camera displacement (VO frame, visual units) from the frame at
+  // t_from_cam to the one about to be updated as the edges alone measured it (without the
+  // translation prior); the velocity filter uses it instead of the pose difference.
+  void setVisualDisplacement(double t_from_cam, const Eigen::Vector3d& dc_vis);
 
   // After tracking a frame. T_vis_cam: camera pose in the VO frame; tracking_ok false when
   // the pose is not usable (lost, re-initialising). points_vis: optional 3D edge points in
@@ -183,6 +201,21 @@ class ImuFusion {
   // Aided Kalman measurement of "up" over the last gravity_aided_span_s of aid_hist_.
   void aidUpWindow(const ImuDelta& d, const Eigen::Matrix3d& R_odom_imu);
   std::vector<AidFrame> aid_hist_;
+  // Velocity filter and what the prediction from the last frame needs.
+  // dc_odom: this frame's camera displacement (odom, visual units) as the edges measured it.
+  void updateVelocity(double t, const Eigen::Isometry3d& T_vis_cam, bool ok, const ImuDelta& d,
+                      const Eigen::Vector3d& dc_odom);
+  // Camera position (odom, visual units) integrated from the visual displacements, for the
+  // scale estimator when the translation prior is on.
+  Eigen::Vector3d c_scale_ = Eigen::Vector3d::Zero();
+  bool have_c_scale_ = false;
+  VelocityFilter vel_;
+  double t_vel_ = 0.0;  // stamp of the filter's state
+  Eigen::Matrix3d R_odom_cam_vel_ = Eigen::Matrix3d::Identity();
+  double s_ref_ = std::numeric_limits<double>::quiet_NaN();  // prior's scale, m per visual unit
+  bool have_vis_disp_ = false;
+  double vis_disp_from_ = 0.0;
+  Eigen::Vector3d vis_disp_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace twv

@@ -76,6 +76,21 @@ struct ImuParams {
   double accel_bias_sigma_mps2 = 0.2;      // m/s^2, prior sigma of the accelerometer bias
   bool scale_refine_gravity = true;        // estimate a small tilt of gravity in odom
   double gravity_tilt_sigma_deg = 2.0;     // deg, prior sigma of that tilt
+  // Tight coupling of the translation (VelocityFilter): the metric IMU velocity, propagated by
+  // the accelerometer and corrected by the visual displacements, predicts each frame's
+  // translation as a prior for tracking (off: constant-velocity guess, no prior).
+  bool velocity_prior = false;
+  double velocity_random_walk_mps_sqrts = 0.1;  // m/s/sqrt(s), accel error (noise, bias, tilt)
+  double velocity_meas_sigma_rel = 0.2;         // x |v|, noise of one frame's visual velocity
+  double velocity_meas_sigma_mps = 0.05;        // m/s, floor of that noise
+  double velocity_max_dead_reckoning_s = 0.5;   // s without a visual measurement -> reset
+  double motion_prior_sigma_gain = 1.0;         // x the predicted displacement's sigma
+  double motion_prior_min_sigma_m = 0.001;      // m, floor of the prior's sigma per frame
+  // s, the prior converts metres to visual units with a reference scale that follows the
+  // estimate with this time constant (0: the current estimate). A prior in the current
+  // estimate only smooths (the estimate follows the map); a held reference pulls the map
+  // back to it, which is what stops the scale from drifting.
+  double motion_prior_scale_follow_s = 0.0;
   // Extrinsic as a parameter (used when neither the dataset nor tf gives one).
   std::string T_cam_imu =
       "";  // "x y z qx qy qz qw": IMU pose in the camera frame; empty = identity
@@ -181,6 +196,26 @@ struct ImuParams {
     v("scale_refine_gravity", scale_refine_gravity,
       "estimate a small tilt of gravity together with the scale");
     v("gravity_tilt_sigma_deg", gravity_tilt_sigma_deg, "deg, prior sigma of the gravity tilt");
+    v("velocity_prior", velocity_prior,
+      "track each frame with a translation prior from the IMU velocity filter (accelerometer-"
+      "propagated metric velocity corrected by the visual displacements) instead of constant "
+      "velocity");
+    v("velocity_random_walk_mps_sqrts", velocity_random_walk_mps_sqrts,
+      "m/s/sqrt(s), velocity random walk of the filter (accelerometer noise, bias, gravity tilt)");
+    v("velocity_meas_sigma_rel", velocity_meas_sigma_rel,
+      "noise of one frame's visual velocity relative to the speed");
+    v("velocity_meas_sigma_mps", velocity_meas_sigma_mps,
+      "m/s, floor of the noise of one frame's visual velocity");
+    v("velocity_max_dead_reckoning_s", velocity_max_dead_reckoning_s,
+      "s without an accepted visual measurement after which the velocity filter resets");
+    v("motion_prior_sigma_gain", motion_prior_sigma_gain,
+      "factor on the sigma of the predicted displacement used as the tracking prior");
+    v("motion_prior_min_sigma_m", motion_prior_min_sigma_m,
+      "m, floor of the tracking prior's sigma per frame");
+    v("motion_prior_scale_follow_s", motion_prior_scale_follow_s,
+      "s, time constant with which the tracking prior's reference scale (m per visual unit) "
+      "follows the scale estimate; a held reference pulls a drifting map back; 0 = the current "
+      "estimate");
     v("T_cam_imu", T_cam_imu,
       "IMU pose in the camera frame 'x y z qx qy qz qw' (m), used when no dataset/tf extrinsic; "
       "empty = identity");

@@ -84,7 +84,14 @@ struct FrameResult {
   double scale_height = std::numeric_limits<double>::quiet_NaN();
   bool scales_consistent = true;  // false when both cues exist and disagree
   bool rotation_prior = false;    // tracking used the gyro rotation prior this frame
-  std::string imu_warning;        // one line when the IMU is expected but unusable
+  bool motion_prior = false;      // tracking used the IMU velocity's translation prior
+  // Camera displacement (VO frame, visual units) from the last tracked frame (stamp
+  // visual_from_s) to this one as the edges alone measure it (without the translation
+  // prior), for the velocity filter; valid only when visual_displacement_valid.
+  bool visual_displacement_valid = false;
+  double visual_from_s = 0.0;
+  Eigen::Vector3d visual_displacement_vis = Eigen::Vector3d::Zero();
+  std::string imu_warning;  // one line when the IMU is expected but unusable
 
   std::vector<WireTrack3D> wires;
   std::vector<WireAlertInfo> alerts;  // hazards now (empty = clear)

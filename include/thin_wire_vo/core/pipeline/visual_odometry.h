@@ -37,6 +37,10 @@ class VisualOdometry {
   // trackingReferenceStamp()) to the next image; weight = information (1/rad^2; 0 =
   // initial guess only). Valid for the next processFrame only.
   void setRotationPrior(const Eigen::Matrix3d& R_prev_cur, double weight);
+  // Prior on the camera displacement (VO frame, visual units, 1-sigma per axis) from the
+  // frame with stamp t_from_s to the next image, e.g. from the IMU velocity. Used only if
+  // t_from_s is the last tracked frame; valid for the next processFrame only.
+  void setTranslationPrior(double t_from_s, const Eigen::Vector3d& dc_vis, double sigma_vis);
   // Stamp (s) of the frame the next image will be tracked against; NaN if none.
   double trackingReferenceStamp() const;
 

@@ -111,12 +111,23 @@ struct RotationPrior {
   double weight = 0.0;  // 1/rad^2, information of the prior (0 = initial guess only)
 };
 
+// Optional prior on the translation of T_cur_prev (e.g. predicted from the IMU velocity);
+// replaces the relative translation prior of TrackingParams for that call.
+struct TranslationPrior {
+  Eigen::Vector3d t_cur_prev = Eigen::Vector3d::Zero();  // visual units
+  double weight = 0.0;                                   // 1/unit^2, information (0 = none)
+};
+
 struct TrackingResult {
   bool ok = false;
   std::string failure;  // reason when !ok
   Eigen::Isometry3d T_cur_prev = Eigen::Isometry3d::Identity();
   // Covariance of the left-perturbation twist [v (unit), w (rad)] of T_cur_prev.
   Matrix6d cov = Matrix6d::Identity();
+  // With a translation prior: the motion the edges (and the rotation prior) alone give, one
+  // Gauss-Newton step from the solution with the translation prior removed, so that a filter
+  // fed by the tracked motion does not count its own prediction again. Else = T_cur_prev.
+  Eigen::Isometry3d T_cur_prev_visual = Eigen::Isometry3d::Identity();
   int used_points = 0;     // old points warped at the finest level
   int matched_points = 0;  // of which found a compatible edge
   int inliers = 0;         // of which |residual| <= Huber threshold
@@ -136,7 +147,7 @@ class Tracker {
   // time since prev when frames were dropped).
   bool track(const VoFrame& prev, const VoFrame& cur, const CameraModel& cam,
              const Eigen::Isometry3d& T_guess, const RotationPrior* rot_prior, TrackingResult* out,
-             double translation_prior_scale = 1.0);
+             double translation_prior_scale = 1.0, const TranslationPrior* t_prior = nullptr);
 
   const TrackingParams& params() const { return params_; }
 
