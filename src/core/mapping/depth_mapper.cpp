@@ -110,6 +110,24 @@ double DepthMapper::medianInvDepth(const VoFrame& f, int min_matches) {
 void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev,
                          const CameraModel& cam, VoFrame* cur, MappingStats* stats) {
   MappingStats st;
+  const double k = pass(prev, T_cur_prev, cam, cur, &st, params_.scale_consistency);
+  if (k != 0.0) {
+    // The observations say |t| is off by e^k against the converged map: map again with the
+    // corrected translation, so that the propagation (not only the observations) uses it.
+    Eigen::Isometry3d T = T_cur_prev;
+    T.translation() *= std::exp(k);
+    MappingStats st2;
+    pass(prev, T, cam, cur, &st2, false);
+    st2.obs_scale = st.obs_scale;
+    st2.scale_voters = st.scale_voters;
+    st = st2;
+  }
+  if (stats) *stats = st;
+}
+
+double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev,
+                         const CameraModel& cam, VoFrame* cur, MappingStats* stats_out, bool vote) {
+  MappingStats st;
   const Eigen::Matrix3d R = T_cur_prev.linear();
   const Eigen::Vector3d t = T_cur_prev.translation();
   const Eigen::Matrix3d Rt = R.transpose();
@@ -179,6 +197,30 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
   const double h_cur = std::max(0.1 * ground_height_, ground_height_ + ground_down_.dot(Rt * t));
   const double rho_typ = ground ? 1.0 / (params_.ground_prior_max_depth_heights * h_cur) : 0.0;
   const double half_len = 0.5 * params_.max_search_px;
+  obs_.clear();
+  votes_.clear();
+  // Kalman update of a point with one observation (or the gate's rejection).
+  auto fuse = [&](EdgePoint& p, double rho_pr, double sig_pr, double rho_obs, double sig_obs,
+                  int matches) {
+    double rho = rho_pr, sig = sig_pr;
+    const double v = rho_obs - rho_pr;
+    const double S = sig_pr * sig_pr + sig_obs * sig_obs;
+    if (v * v <= params_.gate_sigmas * params_.gate_sigmas * S) {
+      const double K = sig_pr * sig_pr / S;
+      rho = rho_pr + K * v;
+      sig = std::sqrt(sig_pr * sig_pr * sig_obs * sig_obs / S);
+      ++st.updated;
+    } else {
+      // A strong prior contradicted: probably a wrong match; keep the prior with
+      // a larger sigma and restart the match count.
+      ++st.inconsistent;
+      sig = 2.0 * sig_pr;
+      matches = 0;
+    }
+    p.inv_depth = static_cast<float>(std::min(rho_max, std::max(rho_min, rho)));
+    p.inv_depth_sigma = static_cast<float>(sig);
+    p.matches = matches;
+  };
 
   // Ideal pixel of prev for inverse depth rho of a new point with ray r: the prev-frame
   // point is R^T (r / rho - t) ~ A + rho B with A = R^T r, B = -R^T t.
@@ -297,20 +339,17 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
           const double jn = std::sqrt(jx * jx + jy * jy);  // px per unit rho
           if (jn > 1e-9) {
             const double sig_obs = sl / std::abs(cosa) / jn;
-            const double v = rho_obs - rho_pr;
-            const double S = sig_pr * sig_pr + sig_obs * sig_obs;
-            if (v * v <= params_.gate_sigmas * params_.gate_sigmas * S) {
-              const double K = sig_pr * sig_pr / S;
-              rho = rho_pr + K * v;
-              sig = std::sqrt(sig_pr * sig_pr * sig_obs * sig_obs / S);
-              ++st.updated;
-            } else {
-              // A strong prior contradicted: probably a wrong match; keep the prior with
-              // a larger sigma and restart the match count.
-              ++st.inconsistent;
-              sig = 2.0 * sig_pr;
-              matches = 0;
+            if (vote) {
+              obs_.push_back({static_cast<int>(i), rho_pr, sig_pr, rho_obs, sig_obs, matches});
+              if (rho_obs > 0.0 && rho_pr > 0.0 &&
+                  sig_pr < params_.scale_consistency_max_rel_sigma * rho_pr) {
+                const double rel2 = (sig_pr * sig_pr + sig_obs * sig_obs) / (rho_pr * rho_pr);
+                votes_.emplace_back(std::log(rho_obs / rho_pr), 1.0 / rel2);
+              }
+              continue;
             }
+            fuse(p, rho_pr, sig_pr, rho_obs, sig_obs, matches);
+            continue;
           }
         }
       }
@@ -319,10 +358,36 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
     p.inv_depth_sigma = static_cast<float>(sig);
     p.matches = matches;
   }
+  double k = 0.0;
+  if (vote) {
+    // Weighted median of the log ratios: robust to wrong matches and to the points whose
+    // depth really changed (moving objects, occlusions).
+    if (static_cast<int>(votes_.size()) >= params_.scale_consistency_min_points) {
+      std::sort(votes_.begin(), votes_.end());
+      double total = 0.0, acc = 0.0;
+      for (const auto& v : votes_) total += v.second;
+      for (const auto& v : votes_) {
+        acc += v.second;
+        if (acc >= 0.5 * total) {
+          k = v.first;
+          break;
+        }
+      }
+      if (std::abs(k) > params_.scale_consistency_max_log) k = 0.0;
+      st.scale_voters = static_cast<int>(votes_.size());
+    }
+    st.obs_scale = std::exp(k);
+    if (k != 0.0) {
+      *stats_out = st;
+      return k;  // the caller maps again with the corrected translation
+    }
+    for (const Obs& o : obs_) fuse(pts[o.i], o.rho_pr, o.sig_pr, o.rho_obs, o.sig_obs, o.matches);
+  }
   cur->has_depth = true;
   if (params_.regularize) st.regularized = regularize(cur);
   st.median_inv_depth = medianInvDepth(*cur, 2);
-  if (stats) *stats = st;
+  *stats_out = st;
+  return 0.0;
 }
 
 int DepthMapper::regularize(VoFrame* f) {

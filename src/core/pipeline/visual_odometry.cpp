@@ -269,6 +269,10 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
       m.mapper.update(m.ref, T_cur_kf, m.cam, &m.work, &ms);
       out->map_matched_points = ms.matched;
       out->depth_updates = ms.updated;
+      // The map's estimate of the tracked |t| error (mapping/scale_consistency_pose).
+      if (m.params.mapping.scale_consistency && m.params.mapping.scale_consistency_pose &&
+          ms.obs_scale != 1.0)
+        T_cur_kf.translation() *= ms.obs_scale;
       Eigen::Isometry3d T_odom_cur = m.T_odom_ref * T_cur_kf.inverse();
       if (dt_last > 0) {
         m.motion = T_cur_kf * m.T_last_kf.inverse();

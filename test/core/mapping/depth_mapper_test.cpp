@@ -100,6 +100,59 @@ TEST(DepthMapper, ConvergesOnWalkingSequence) {
   EXPECT_GT(st.updated, st.points / 2);
 }
 
+// Median of log(estimated / true inverse depth) over the points matched >= 5 frames.
+double mapLogScale(const VoFrame& f, const std::vector<float>& truth) {
+  std::vector<double> r;
+  for (size_t i = 0; i < f.edges.points.size(); ++i) {
+    const EdgePoint& p = f.edges.points[i];
+    if (p.matches >= 5 && p.inv_depth > 0 && truth[i] > 0)
+      r.push_back(std::log(p.inv_depth / truth[i]));
+  }
+  return median(r);
+}
+
+// Tracked translations 15 % too short, every frame (as the errors-in-variables shrink of a
+// least-squares tracker): without scale_consistency the observations, triangulated from the
+// short baselines, pull the map's inverse depths up frame by frame (the VO's scale drifts);
+// with it they are rescaled to the converged map's scale, which then holds.
+TEST(DepthMapper, ScaleConsistencyHoldsTheMapScaleUnderShortTranslations) {
+  double drift[2];
+  for (int on = 0; on < 2; ++on) {
+    Sequence s;
+    std::vector<std::vector<float>> truth;
+    const int n = 70, k_bias = 25;
+    renderSequence(n, 4, &s, &truth);
+    MappingParams mp;
+    mp.scale_consistency = on == 1;
+    DepthMapper mapper(mp);
+    mapper.initialize(mp.init_inv_depth, &s.frames[0]);
+    MappingStats st;
+    double at_bias = NAN;
+    double obs_scale_sum = 0.0;
+    int obs_scale_n = 0;
+    for (int k = 1; k < n; ++k) {
+      Eigen::Isometry3d T_cur_prev = walkPose(k).inverse() * walkPose(k - 1);
+      if (k > k_bias) T_cur_prev.translation() *= 0.85;
+      mapper.update(s.frames[k - 1], T_cur_prev, s.cam, &s.frames[k], &st);
+      if (k == k_bias) at_bias = mapLogScale(s.frames[k], truth[k]);
+      if (on == 1 && k > k_bias && st.scale_voters > 0) {
+        obs_scale_sum += st.obs_scale;
+        ++obs_scale_n;
+      }
+    }
+    drift[on] = mapLogScale(s.frames[n - 1], truth[n - 1]) - at_bias;
+    if (on == 1) {
+      // The estimated factor is the one that restores the translation (1 / 0.85).
+      ASSERT_GT(obs_scale_n, (n - k_bias) / 2);
+      EXPECT_NEAR(obs_scale_sum / obs_scale_n, 1.0 / 0.85, 0.05);
+    }
+  }
+  printf("map log-scale change over 44 frames of 15 %% short translations: off %+.3f, on %+.3f\n",
+         drift[0], drift[1]);
+  EXPECT_GT(drift[0], 0.05);  // the map shrinks (inverse depths grow)
+  EXPECT_LT(std::abs(drift[1]), 0.3 * drift[0]);
+}
+
 TEST(DepthMapper, NoParallaxKeepsPriorAndCountsMatches) {
   // Pure rotation: matches are found (the rotation is compensated) but give no depth
   // information, so the prior survives unchanged apart from the process noise.

@@ -35,8 +35,19 @@ struct MappingParams {
       0.2;                   // |cos| between epipolar line and gradient below this: no depth update
   double gate_sigmas = 3.0;  // innovation gate of the Kalman update, sigmas
   double process_noise_rel = 0.01;  // inverse-depth noise added per frame, relative to rho
-  double min_inv_depth = 1e-3;      // 1/unit, lower clamp of inverse depth (far limit)
-  double max_inv_depth = 10.0;      // 1/unit, upper clamp of inverse depth (near limit)
+  // Scale consistency of the observations: every depth observation of a frame scales with
+  // the tracked |t| (an error e in |t| moves all of them by -e rho), so the weighted median
+  // of log(rho_obs / rho_prior) over converged points estimates that error, and the frame is
+  // mapped again with the translation corrected by it (propagation and observations). The
+  // map then keeps its own scale instead of taking each frame's tracked translation error.
+  bool scale_consistency = false;
+  double scale_consistency_max_rel_sigma = 0.1;  // prior sigma/rho of points that vote
+  int scale_consistency_min_points = 30;         // fewer voters -> no correction
+  double scale_consistency_max_log = 0.3;        // |log ratio| beyond this -> no correction
+  // Also correct the tracked translation by the same factor (pose output and motion model).
+  bool scale_consistency_pose = false;
+  double min_inv_depth = 1e-3;  // 1/unit, lower clamp of inverse depth (far limit)
+  double max_inv_depth = 10.0;  // 1/unit, upper clamp of inverse depth (near limit)
   double warp_prior_radius_px =
       2.0;  // px, search radius (along the gradient) for a forward-warped depth prior
   bool regularize = true;  // smooth inverse depth along linked chains
@@ -75,6 +86,20 @@ struct MappingParams {
     v("gate_sigmas", gate_sigmas, "innovation gate of the inverse-depth Kalman update, in sigmas");
     v("process_noise_rel", process_noise_rel,
       "inverse-depth process noise per frame, relative to the inverse depth");
+    v("scale_consistency", scale_consistency,
+      "estimate the tracked translation's length error from the weighted median ratio of the "
+      "depth observations to their converged priors, and map with the corrected translation (the "
+      "map keeps its scale)");
+    v("scale_consistency_max_rel_sigma", scale_consistency_max_rel_sigma,
+      "prior sigma relative to the inverse depth below which a point votes on the observations' "
+      "scale");
+    v("scale_consistency_min_points", scale_consistency_min_points,
+      "points needed to estimate the observations' scale");
+    v("scale_consistency_max_log", scale_consistency_max_log,
+      "|log| of an estimated observation scale beyond which it is not applied");
+    v("scale_consistency_pose", scale_consistency_pose,
+      "with scale_consistency, multiply the tracked translation by the estimated observation "
+      "scale (the map's view of the tracked |t| error) for the pose and the motion model");
     v("min_inv_depth", min_inv_depth, "1/unit, lower clamp of inverse depth (farthest depth)");
     v("max_inv_depth", max_inv_depth, "1/unit, upper clamp of inverse depth (nearest depth)");
     v("warp_prior_radius_px", warp_prior_radius_px,
@@ -106,6 +131,10 @@ struct MappingStats {
   int fresh = 0;                  // unmatched, wide prior
   int regularized = 0;            // points smoothed along their chain
   double median_inv_depth = 0.0;  // 1/unit, of the new map
+  // scale_consistency: the factor the tracked |t| was short by against the converged map
+  // (the frame was mapped with the translation multiplied by it); 1 = not applied.
+  double obs_scale = 1.0;
+  int scale_voters = 0;  // points that estimated it
 };
 
 class DepthMapper {
@@ -152,7 +181,19 @@ class DepthMapper {
   MappingParams params_;
   double cos_match_ = 0.0, cos_reg_ = 0.0;
   // Buffers reused across frames.
+  // One mapping pass; with vote, returns the log scale error of |t| estimated from the
+  // observations (0: none or not applied, and the pass is complete); else 0.
+  double pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev, const CameraModel& cam,
+              VoFrame* cur, MappingStats* stats, bool vote);
   std::vector<float> prop_rho_, prop_sigma_;
+  // Deferred depth observations of the new points (scale_consistency).
+  struct Obs {
+    int i;  // point of the new frame
+    double rho_pr, sig_pr, rho_obs, sig_obs;
+    int matches;  // match count before this observation
+  };
+  std::vector<Obs> obs_;
+  std::vector<std::pair<double, double>> votes_;  // (log ratio, weight)
   std::vector<int> warp_grid_, warp_touched_;
   std::vector<float> reg_rho_;
   int grid_w_ = 0, grid_h_ = 0;
