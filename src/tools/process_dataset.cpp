@@ -30,8 +30,8 @@ namespace {
 const char* kUsage =
     "usage: process_dataset --input PATH --out DIR [--config YAML] [--no-imu]\n"
     "                       [--image-topic T] [--camera-info-topic T] [--imu-topic T]\n"
-    "                       [--max-frames N] [--quiet] [--oracle-motion GT.tum [--oracle-after "
-    "S]]\n"
+    "                       [--max-frames N] [--quiet]\n"
+    "                       [--oracle-motion GT.tum [--oracle-after S] [--oracle-part P]]\n"
     "Runs the thin_wire_vo pipeline offline (no ROS master), as fast as possible.\n"
     "  --input PATH   rosbag (*.bag), EuRoC/ASL folder (mav0/cam0 + imu0), or a phone\n"
     "                 recording (frames named by timestamp + IMU CSV + camera YAML)\n"
@@ -50,6 +50,9 @@ const char* kUsage =
     "                 exact motion; OUT/oracle.csv gets, per frame, the tracked motion's error\n"
     "                 (log |t| ratio, translation direction and rotation, deg) and a summary\n"
     "                 goes to stderr. Separates tracking errors from mapping errors.\n"
+    "  --oracle-part P  what of the tracked motion the ground truth replaces: all (default),\n"
+    "                 length (|t| only), direction (of t only), rotation (only), none (the\n"
+    "                 errors are logged, nothing is replaced)\n"
     "Progress (frames, fps, ETA) goes to stderr. Exit status: 0 ok, 1 failure, 2 bad usage.\n";
 
 struct Args {
@@ -58,6 +61,7 @@ struct Args {
   long max_frames = -1;
   std::string oracle;  // ground-truth camera poses (TUM) for the motion hook
   double oracle_after_s = 5.0;
+  std::string oracle_part = "all";  // all | length | direction | rotation | none
 };
 
 [[noreturn]] void die(int code, const std::string& msg) {
@@ -101,6 +105,12 @@ Args parseArgs(int argc, char** argv) {
       a.oracle_after_s = std::strtod(v.c_str(), &end);
       if (v.empty() || *end != '\0' || !std::isfinite(a.oracle_after_s) || a.oracle_after_s < 0)
         die(2, "--oracle-after needs seconds >= 0, got '" + v + "'");
+    } else if (s == "--oracle-part") {
+      a.oracle_part = value();
+      if (a.oracle_part != "all" && a.oracle_part != "length" && a.oracle_part != "direction" &&
+          a.oracle_part != "rotation" && a.oracle_part != "none")
+        die(2, "--oracle-part needs all, length, direction, rotation or none, got '" +
+                   a.oracle_part + "'");
     } else if (s == "--max-frames") {
       const std::string v = value();
       char* end = nullptr;
@@ -227,6 +237,7 @@ FILE* openOut(const fs::path& p) {
 struct MotionOracle {
   eval::Trajectory gt;  // T_world_cam, sorted by t
   double after_s = 5.0;
+  std::string part = "all";
   double first_t = std::numeric_limits<double>::quiet_NaN();
   double s0 = -1.0;  // m per visual unit, fixed at the first use
   FILE* csv = nullptr;
@@ -274,8 +285,20 @@ struct MotionOracle {
       sum_rot += rot;
       if (csv) std::fprintf(csv, "%.9f,%.6f,%.4f,%.5f\n", t_cur, lr, dir, rot);
     }
-    *T_use = T_gt;
-    T_use->translation() /= s0;
+    const Eigen::Vector3d t_gt = T_gt.translation() / s0;  // map units
+    *T_use = T_tracked;
+    if (part == "all") {
+      T_use->linear() = T_gt.linear();
+      T_use->translation() = t_gt;
+    } else if (part == "length") {
+      if (n_tr > 1e-9) T_use->translation() *= t_gt.norm() / n_tr;
+    } else if (part == "direction") {
+      if (t_gt.norm() > 1e-12) T_use->translation() = t_gt.normalized() * n_tr;
+    } else if (part == "rotation") {
+      T_use->linear() = T_gt.linear();
+    } else {
+      return false;  // none: logged only
+    }
     return true;
   }
   void summary() const {
@@ -326,6 +349,7 @@ int main(int argc, char** argv) {
   if (!args.oracle.empty()) {
     oracle = std::make_shared<MotionOracle>();
     oracle->after_s = args.oracle_after_s;
+    oracle->part = args.oracle_part;
     if (!eval::readTum(args.oracle, &oracle->gt, &err)) die(1, err);
     if (oracle->gt.empty()) die(1, "no TUM pose in " + args.oracle);
     oracle->csv = openOut(out / "oracle.csv");

@@ -160,6 +160,7 @@ expect_fail "missing config" "$PD" --input "$TMP/data/euroc" --out "$TMP/x" --co
 expect_fail "value missing" "$PD" --input
 expect_fail "missing oracle file" "$PD" --input "$TMP/data/euroc" --out "$TMP/x" --oracle-motion "$TMP/none.tum"
 echo "0.0 0 0 0 0 0 0 1" > "$TMP/gt.tum"
+expect_fail "bad --oracle-part" "$PD" --input "$TMP/data/euroc" --out "$TMP/x" --oracle-motion "$TMP/gt.tum" --oracle-part speed
 expect_fail "bad --oracle-after" "$PD" --input "$TMP/data/euroc" --out "$TMP/x" --oracle-motion "$TMP/gt.tum" --oracle-after -1
 # --oracle-motion with poses at no frame stamp: runs as without, says so, writes oracle.csv.
 if "$PD" --input "$TMP/data/euroc" --out "$TMP/o9" --oracle-motion "$TMP/gt.tum" --quiet 2> "$TMP/e9" &&
