@@ -42,13 +42,17 @@ void VelocityFilter::step(const Eigen::Matrix3d& R_j, const ImuDelta& d, const E
     const double speed = valid_ ? v_.norm() : z.norm();
     const double sig = p_.velocity_meas_sigma_rel * speed + p_.velocity_meas_sigma_mps;
     const Eigen::Matrix3d Rm = Eigen::Matrix3d::Identity() * (sig * sig);
-    if (!valid_) {
+    // (Re)start from the measurement alone.
+    auto restart = [&] {
       v_ = z;
       P_ = Rm;
       valid_ = true;
       dead_s_ = 0.0;
       rejected_run_ = 0;
       ++stats_.restarts;
+    };
+    if (!valid_) {
+      restart();
     } else {
       const Eigen::Matrix3d S = P_ + Rm;
       const Eigen::LDLT<Eigen::Matrix3d> ldlt(S);
@@ -63,11 +67,7 @@ void VelocityFilter::step(const Eigen::Matrix3d& R_j, const ImuDelta& d, const E
         rejected_run_ = 0;
         ++stats_.updates;
       } else if (++rejected_run_ >= kMaxRejectedRun) {
-        v_ = z;
-        P_ = Rm;
-        dead_s_ = 0.0;
-        rejected_run_ = 0;
-        ++stats_.restarts;
+        restart();
       } else {
         ++stats_.rejected;
       }
