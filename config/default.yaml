@@ -63,11 +63,11 @@ mapping:
   min_epipolar_cos: 0.2  # |cos| of the angle between epipolar line and gradient below which a match gives no depth
   gate_sigmas: 3  # innovation gate of the inverse-depth Kalman update, in sigmas
   process_noise_rel: 0.01  # inverse-depth process noise per frame, relative to the inverse depth
-  scale_consistency: false  # estimate the tracked translation's length error from the weighted median ratio of the depth observations to their converged priors, and map with the corrected translation (the map keeps its scale)
+  scale_consistency: true  # estimate the tracked translation's length error from the weighted median ratio of the depth observations to their converged priors, and map with the corrected translation (the map keeps its scale)
   scale_consistency_max_rel_sigma: 0.1  # prior sigma relative to the inverse depth below which a point votes on the observations' scale
   scale_consistency_min_points: 30  # points needed to estimate the observations' scale
   scale_consistency_max_log: 0.3  # |log| of an estimated observation scale beyond which it is not applied
-  scale_consistency_pose: false  # with scale_consistency, multiply the tracked translation by the estimated observation scale (the map's view of the tracked |t| error) for the pose and the motion model
+  scale_consistency_pose: true  # with scale_consistency, multiply the tracked translation by the estimated observation scale (the map's view of the tracked |t| error) for the pose and the motion model
   min_inv_depth: 0.001  # 1/unit, lower clamp of inverse depth (farthest depth)
   max_inv_depth: 10  # 1/unit, upper clamp of inverse depth (nearest depth)
   warp_prior_radius_px: 2  # px, radius along the gradient for a forward-warped depth prior
@@ -134,7 +134,7 @@ imu:
   gyro_bias_sigma_radps: 0.02  # rad/s, prior sigma of the gyro bias when initialised while moving
   gyro_bias_walk_radps_sqrts: 0.0002  # rad/s/sqrt(s), gyro bias random walk of the bias tracker
   gyro_noise_radps: 0.01  # rad/s, per-sample gyro noise (weight of still-period bias updates)
-  gyro_prior_gain: 100  # factor on the information of the gyro rotation prior in tracking: the edge residuals are not independent (depth errors are shared along chains and across the map), so their summed information overstates the visual rotation's precision by about this much
+  gyro_prior_gain: 10  # factor on the information of the gyro rotation prior in tracking: the edge residuals are not independent (depth errors are shared along chains and across the map), so their summed information overstates the visual rotation's precision by about this much
   visual_rotation_sigma_rad: 0.004  # rad, noise of a frame-to-frame visual rotation (bias tracking)
   bias_outlier_rad: 0.035  # rad, gyro-vs-visual rotation disagreements above this are ignored
   scale_span_min_s: 0.15  # s, shortest span of the velocity-difference triplets of the scale estimator

@@ -108,9 +108,11 @@ double DepthMapper::medianInvDepth(const VoFrame& f, int min_matches) {
 }
 
 void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev,
-                         const CameraModel& cam, VoFrame* cur, MappingStats* stats) {
+                         const CameraModel& cam, VoFrame* cur, MappingStats* stats,
+                         bool correct_scale) {
   MappingStats st;
-  const double k = pass(prev, T_cur_prev, cam, cur, &st, params_.scale_consistency);
+  const double k =
+      pass(prev, T_cur_prev, cam, cur, &st, params_.scale_consistency && correct_scale);
   if (k != 0.0) {
     // The observations say |t| is off by e^k against the converged map: map again with the
     // corrected translation, so that the propagation (not only the observations) uses it.

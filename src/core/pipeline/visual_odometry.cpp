@@ -258,15 +258,18 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
     sw.restart();
     if (ok) {
       Eigen::Isometry3d T_cur_kf = tr.T_cur_prev;
+      bool hooked = false;  // the motion hook gave the motion: mapping takes it as exact
       if (m.motion_hook) {
         Eigen::Isometry3d T_use = T_cur_kf;
         if (m.motion_hook(m.ref.stamp, stamp_s, tr.T_cur_prev, &T_use) &&
-            T_use.matrix().allFinite())
+            T_use.matrix().allFinite()) {
           T_cur_kf = T_use;
+          hooked = true;
+        }
       }
       MappingStats ms;
       m.setGround(m.T_odom_ref);
-      m.mapper.update(m.ref, T_cur_kf, m.cam, &m.work, &ms);
+      m.mapper.update(m.ref, T_cur_kf, m.cam, &m.work, &ms, !hooked);
       out->map_matched_points = ms.matched;
       out->depth_updates = ms.updated;
       // The map's estimate of the tracked |t| error (mapping/scale_consistency_pose).

@@ -45,7 +45,11 @@ struct ImuParams {
   double gyro_bias_sigma_radps = 0.02;  // rad/s, prior sigma of the bias without a still period
   double gyro_bias_walk_radps_sqrts = 2e-4;  // rad/s/sqrt(s), bias random walk
   double gyro_noise_radps = 0.01;            // rad/s, per-sample gyro noise (still updates)
-  double gyro_prior_gain = 100.0;  // x the gyro prior's information against the edges (see below)
+  // x the gyro prior's information against the edges (see below). 100 until session 9; 10
+  // together with mapping/scale_consistency: a strong gyro prior makes the tracked
+  // translation absorb the edges' misfit, and its length error is what drives the VO's scale
+  // drift (bench/scale/oracle_parts.sh).
+  double gyro_prior_gain = 10.0;
   double visual_rotation_sigma_rad = 0.004;  // rad, noise of one frame-to-frame visual rotation
   double bias_outlier_rad = 0.035;           // rad, larger gyro-vs-visual disagreement is ignored
   // Metric scale (exponentially forgetting least squares over velocity-difference triplets).

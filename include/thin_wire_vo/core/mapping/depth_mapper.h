@@ -40,12 +40,16 @@ struct MappingParams {
   // of log(rho_obs / rho_prior) over converged points estimates that error, and the frame is
   // mapped again with the translation corrected by it (propagation and observations). The
   // map then keeps its own scale instead of taking each frame's tracked translation error.
-  bool scale_consistency = false;
+  // On by default since session 9, with _pose and imu/gyro_prior_gain 10: on 160 suite
+  // walks (seeds 1-20) metric scale error (wscale) 15.6 -> 13.0 % (random drift -26 % on 1-10),
+  // ground camera-height error halved, distance error 19.7 -> 16.1 %, false-alert events
+  // 140 -> 117, hazard wires alerted 92 -> 94, >= 2 s ahead 46 -> 43.
+  bool scale_consistency = true;
   double scale_consistency_max_rel_sigma = 0.1;  // prior sigma/rho of points that vote
   int scale_consistency_min_points = 30;         // fewer voters -> no correction
   double scale_consistency_max_log = 0.3;        // |log ratio| beyond this -> no correction
   // Also correct the tracked translation by the same factor (pose output and motion model).
-  bool scale_consistency_pose = false;
+  bool scale_consistency_pose = true;
   double min_inv_depth = 1e-3;  // 1/unit, lower clamp of inverse depth (far limit)
   double max_inv_depth = 10.0;  // 1/unit, upper clamp of inverse depth (near limit)
   double warp_prior_radius_px =
@@ -165,8 +169,10 @@ class DepthMapper {
 
   // Depth of `cur` from `prev` (with depth) and the tracked motion T_cur_prev. cam: ideal
   // pinhole intrinsics. Sets cur->has_depth.
+  // correct_scale false: take T_cur_prev as exact even with scale_consistency (e.g. a
+  // ground-truth motion given for diagnostics).
   void update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev, const CameraModel& cam,
-              VoFrame* cur, MappingStats* stats);
+              VoFrame* cur, MappingStats* stats, bool correct_scale = true);
 
   // Smooths inverse depth along linked chains (part of update when params.regularize).
   int regularize(VoFrame* f);
