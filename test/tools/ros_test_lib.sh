@@ -28,6 +28,11 @@ start_roscore() {  # private master on a random port (CORE_PID, ROS_MASTER_URI);
   roscore -p "$PORT" > "$TMP/roscore.log" 2>&1 &
   CORE_PID=$!
   online() { /usr/bin/python3 -c "import rosgraph,sys; sys.exit(0 if rosgraph.is_master_online() else 1)" 2>/dev/null; }
-  for _ in $(seq 100); do online && break; sleep 0.2; done
-  online || { bad "roscore did not start"; echo "$PASS passed, $FAIL failed"; exit 1; }
+  # Up to ~60 s: on a loaded 2-core machine roscore has taken more than 20 s to come up.
+  for _ in $(seq 300); do online && break; sleep 0.2; done
+  online || {
+    bad "roscore did not start: $(tail -3 "$TMP/roscore.log" | tr '\n' ' ')"
+    echo "$PASS passed, $FAIL failed"
+    exit 1
+  }
 }

@@ -111,19 +111,7 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
                          const CameraModel& cam, VoFrame* cur, MappingStats* stats,
                          bool correct_scale) {
   MappingStats st;
-  const double k =
-      pass(prev, T_cur_prev, cam, cur, &st, params_.scale_consistency && correct_scale);
-  if (k != 0.0) {
-    // The observations say |t| is off by e^k against the converged map: map again with the
-    // corrected translation, so that the propagation (not only the observations) uses it.
-    Eigen::Isometry3d T = T_cur_prev;
-    T.translation() *= std::exp(k);
-    MappingStats st2;
-    pass(prev, T, cam, cur, &st2, false);
-    st2.obs_scale = st.obs_scale;
-    st2.scale_voters = st.scale_voters;
-    st = st2;
-  }
+  pass(prev, T_cur_prev, cam, cur, &st, params_.scale_consistency && correct_scale);
   if (stats) *stats = st;
 }
 
@@ -159,19 +147,26 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
   prop_rho_.assign(old_pts.size(), std::numeric_limits<float>::quiet_NaN());
   prop_sigma_.assign(old_pts.size(), std::numeric_limits<float>::quiet_NaN());
   const double pn = params_.process_noise_rel;
-  for (size_t j = 0; j < old_pts.size(); ++j) {
+  // Old point j through the motion (R, tt): its inverse depth and sigma in the new frame
+  // (prop_rho_, prop_sigma_); q = rho_old x the point in the new frame. false: behind.
+  auto propagate = [&](size_t j, const Eigen::Vector3d& tt, Eigen::Vector3d* q) {
     const EdgePoint& p = old_pts[j];
-    if (!validDepth(p)) continue;
     const Eigen::Vector3d ray((p.pos_undist_px.x() - cx) / fx, (p.pos_undist_px.y() - cy) / fy,
                               1.0);
     const Eigen::Vector3d Rr = R * ray;
-    const Eigen::Vector3d q = Rr + t * p.inv_depth;  // rho_old * point in cur frame
-    if (q.z() < 1e-6) continue;
-    const double rho_c = p.inv_depth / q.z();
-    const double d = Rr.z() / (q.z() * q.z());  // d rho_cur / d rho_old
+    *q = Rr + tt * p.inv_depth;
+    if (q->z() < 1e-6) return false;
+    const double rho_c = p.inv_depth / q->z();
+    const double d = Rr.z() / (q->z() * q->z());  // d rho_cur / d rho_old
     const double s = d * p.inv_depth_sigma;
     prop_rho_[j] = static_cast<float>(rho_c);
     prop_sigma_[j] = static_cast<float>(std::sqrt(s * s + pn * pn * rho_c * rho_c) + 1e-6);
+    return true;
+  };
+  for (size_t j = 0; j < old_pts.size(); ++j) {
+    if (!validDepth(old_pts[j])) continue;
+    Eigen::Vector3d q;
+    if (!propagate(j, t, &q)) continue;
     // + 0.5: pixel centres are at integer coordinates, a point goes to the nearest pixel
     // (as in EdgeIndex), so that the points of a thinned edge fill distinct cells.
     const double ux = fx * q.x() / q.z() + cx + 0.5, uy = fy * q.y() / q.z() + cy + 0.5;
@@ -302,6 +297,7 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
         ++st.warp_prior;
         p.inv_depth = static_cast<float>(prop_rho_[jw]);
         p.inv_depth_sigma = static_cast<float>(1.5 * prop_sigma_[jw]);
+        if (vote) obs_.push_back({static_cast<int>(i), Obs::kWarp, jw, 0.0, 0.0, 0});
       } else {
         ++st.fresh;
         // Nothing known: the map's median, but never beyond the ground (new points at
@@ -342,7 +338,7 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
           if (jn > 1e-9) {
             const double sig_obs = sl / std::abs(cosa) / jn;
             if (vote) {
-              obs_.push_back({static_cast<int>(i), rho_pr, sig_pr, rho_obs, sig_obs, matches});
+              obs_.push_back({static_cast<int>(i), Obs::kObserved, j, rho_obs, sig_obs, matches});
               if (rho_obs > 0.0 && rho_pr > 0.0 &&
                   sig_pr < params_.scale_consistency_max_rel_sigma * rho_pr) {
                 const double rel2 = (sig_pr * sig_pr + sig_obs * sig_obs) / (rho_pr * rho_pr);
@@ -359,6 +355,7 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
     p.inv_depth = static_cast<float>(std::min(rho_max, std::max(rho_min, rho)));
     p.inv_depth_sigma = static_cast<float>(sig);
     p.matches = matches;
+    if (vote) obs_.push_back({static_cast<int>(i), Obs::kMatched, j, 0.0, 0.0, matches});
   }
   double k = 0.0;
   if (vote) {
@@ -379,17 +376,37 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
       st.scale_voters = static_cast<int>(votes_.size());
     }
     st.obs_scale = std::exp(k);
+    // The observations say |t| is off by e^k against the converged map: propagate the old
+    // map again with the corrected translation (scaling t moves no epipolar line, so the
+    // matches stand and each observation simply scales by e^-k), then fuse.
+    const double c = std::exp(-k);
     if (k != 0.0) {
-      *stats_out = st;
-      return k;  // the caller maps again with the corrected translation
+      const Eigen::Vector3d tk = t * std::exp(k);
+      Eigen::Vector3d q;
+      for (size_t j = 0; j < old_pts.size(); ++j)
+        if (std::isfinite(prop_rho_[j]) && !propagate(j, tk, &q))
+          prop_rho_[j] = prop_sigma_[j] = std::numeric_limits<float>::quiet_NaN();
     }
-    for (const Obs& o : obs_) fuse(pts[o.i], o.rho_pr, o.sig_pr, o.rho_obs, o.sig_obs, o.matches);
+    for (const Obs& o : obs_) {
+      EdgePoint& p = pts[o.i];
+      const double rho_pr = prop_rho_[o.j], sig_pr = prop_sigma_[o.j];
+      if (!std::isfinite(rho_pr)) continue;  // behind the camera after the correction
+      if (o.kind == Obs::kObserved) {
+        fuse(p, rho_pr, sig_pr, o.rho_obs * c, o.sig_obs * c, o.matches);
+      } else if (k != 0.0 && o.kind == Obs::kWarp) {
+        p.inv_depth = static_cast<float>(rho_pr);
+        p.inv_depth_sigma = static_cast<float>(1.5 * sig_pr);
+      } else if (k != 0.0) {
+        p.inv_depth = static_cast<float>(std::min(rho_max, std::max(rho_min, rho_pr)));
+        p.inv_depth_sigma = static_cast<float>(sig_pr);
+      }
+    }
   }
   cur->has_depth = true;
   if (params_.regularize) st.regularized = regularize(cur);
   st.median_inv_depth = medianInvDepth(*cur, 2);
   *stats_out = st;
-  return 0.0;
+  return k;
 }
 
 int DepthMapper::regularize(VoFrame* f) {

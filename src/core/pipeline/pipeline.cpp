@@ -155,7 +155,7 @@ FrameStatus Pipeline::processFrame(double stamp_s, const cv::Mat& gray, FrameRes
       // on the synthetic suite (seed 1), gains 30-1000 cut the mean Sim(3) ATE from 5.3 %
       // to ~2-4 %; a weak prior lets depth errors bend the rotation (bas-relief drift).
       // The default 10 (session 9, with mapping/scale_consistency) costs some Sim(3) ATE
-      // (2.66 -> 2.89 % over seeds 1-10) for a steadier metric scale (see ImuParams).
+      // (2.66 -> 2.91 % over seeds 1-10) for a steadier metric scale (see ImuParams).
       // Until the bias is initialised (still period or visual rotations) it is unknown
       // within its prior sigma, the same error in every frame: the prior then gets that
       // sigma and no gain (an overconfident biased gyro bends the pose: a still EuRoC

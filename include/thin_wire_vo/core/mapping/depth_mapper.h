@@ -41,9 +41,10 @@ struct MappingParams {
   // mapped again with the translation corrected by it (propagation and observations). The
   // map then keeps its own scale instead of taking each frame's tracked translation error.
   // On by default since session 9, with _pose and imu/gyro_prior_gain 10: on 160 suite
-  // walks (seeds 1-20) metric scale error (wscale) 15.6 -> 13.0 % (random drift -26 % on 1-10),
-  // ground camera-height error halved, distance error 19.7 -> 16.1 %, false-alert events
-  // 140 -> 117, hazard wires alerted 92 -> 94, >= 2 s ahead 46 -> 43.
+  // walks (seeds 1-20) metric scale error (wscale) 15.6 -> 13.0 % (random drift -25 % on 1-10),
+  // ground camera-height error 0.94 -> 0.53 m, distance error 19.7 -> 18.6 %, false-alert
+  // events 140 -> 128, hazard wires alerted 92 -> 88, >= 2 s ahead 46 -> 43 (per-walk wire
+  // results flip both ways: within their noise). Sim(3) ATE 2.66 -> 2.91 % (seeds 1-10).
   bool scale_consistency = true;
   double scale_consistency_max_rel_sigma = 0.1;  // prior sigma/rho of points that vote
   int scale_consistency_min_points = 30;         // fewer voters -> no correction
@@ -187,16 +188,20 @@ class DepthMapper {
   MappingParams params_;
   double cos_match_ = 0.0, cos_reg_ = 0.0;
   // Buffers reused across frames.
-  // One mapping pass; with vote, returns the log scale error of |t| estimated from the
-  // observations (0: none or not applied, and the pass is complete); else 0.
+  // The mapping; with vote (scale_consistency) the observations are deferred, the log scale
+  // error k of |t| is estimated from them, and the frame is fused with the translation
+  // corrected by e^k. Returns k (0: none or not applied).
   double pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev, const CameraModel& cam,
               VoFrame* cur, MappingStats* stats, bool vote);
   std::vector<float> prop_rho_, prop_sigma_;
   // Deferred depth observations of the new points (scale_consistency).
   struct Obs {
-    int i;  // point of the new frame
-    double rho_pr, sig_pr, rho_obs, sig_obs;
-    int matches;  // match count before this observation
+    enum Kind { kObserved, kMatched, kWarp };  // depth observation / match without / warp prior
+    int i;                                     // point of the new frame
+    Kind kind;
+    int j;                    // old point: the match, or the forward-warped neighbour
+    double rho_obs, sig_obs;  // kObserved: the observation (uncorrected)
+    int matches;              // match count with this match
   };
   std::vector<Obs> obs_;
   std::vector<std::pair<double, double>> votes_;  // (log ratio, weight)
