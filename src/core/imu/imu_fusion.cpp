@@ -392,16 +392,19 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
   } else {
     aid_hist_.clear();
   }
+  // This frame's camera displacement (odom, visual units) as the edges alone measured it.
+  const Eigen::Vector3d dc_edges_odom = vis_disp ? Eigen::Vector3d(st_.R_odom_vis * vis_disp_)
+                                                 : Eigen::Vector3d(c_odom_ - c_prev_odom);
   // With the translation prior the tracked poses follow the IMU's own prediction (in the
   // scale in use): the scale estimator must see what the edges alone measured, else it only
   // confirms its estimate. It integrates the visual displacements instead.
-  if (ok && prev_ok_ && have_prev_ && have_c_scale_) {
-    c_scale_ += vis_disp ? Eigen::Vector3d(st_.R_odom_vis * vis_disp_)
-                         : Eigen::Vector3d(c_odom_ - c_prev_odom);
-  } else {
-    c_scale_ = c_odom_;
+  if (ip_.velocity_prior) {
+    if (ok && prev_ok_ && have_prev_ && have_c_scale_)
+      c_scale_ += dc_edges_odom;
+    else
+      c_scale_ = c_odom_;
+    have_c_scale_ = ok;
   }
-  have_c_scale_ = ok;
   if (st_.gravity_known && ok) {
     const Eigen::Matrix3d R_odom_cam = st_.R_odom_vis * T_vis_cam.linear();
     scale_.addFrame(t, ip_.velocity_prior ? c_scale_ : c_odom_, R_odom_cam,
@@ -410,9 +413,7 @@ const ImuFusionState& ImuFusion::update(double t, const Eigen::Isometry3d& T_vis
     scale_.breakTrajectory();
   }
   st_.imu_scale = scale_.estimate();
-  updateVelocity(t, T_vis_cam, ok && have_c_, have_interval ? d : ImuDelta(),
-                 vis_disp ? Eigen::Vector3d(st_.R_odom_vis * vis_disp_)
-                          : Eigen::Vector3d(c_odom_ - c_prev_odom));
+  updateVelocity(t, T_vis_cam, ok && have_c_, have_interval ? d : ImuDelta(), dc_edges_odom);
 
   // Ground plane.
   if (points_vis && ok) {

@@ -110,13 +110,8 @@ double DepthMapper::medianInvDepth(const VoFrame& f, int min_matches) {
 void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev,
                          const CameraModel& cam, VoFrame* cur, MappingStats* stats,
                          bool correct_scale) {
-  MappingStats st;
-  pass(prev, T_cur_prev, cam, cur, &st, params_.scale_consistency && correct_scale);
-  if (stats) *stats = st;
-}
-
-double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev,
-                         const CameraModel& cam, VoFrame* cur, MappingStats* stats_out, bool vote) {
+  // scale_consistency: the observations are deferred until their vote on the |t| error.
+  const bool vote = params_.scale_consistency && correct_scale;
   MappingStats st;
   const Eigen::Matrix3d R = T_cur_prev.linear();
   const Eigen::Vector3d t = T_cur_prev.translation();
@@ -196,6 +191,17 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
   const double half_len = 0.5 * params_.max_search_px;
   obs_.clear();
   votes_.clear();
+  // A point's depth from its match's propagated prior alone (matches: its match count).
+  auto setPrior = [&](EdgePoint& p, double rho, double sig, int matches) {
+    p.inv_depth = static_cast<float>(std::min(rho_max, std::max(rho_min, rho)));
+    p.inv_depth_sigma = static_cast<float>(sig);
+    p.matches = matches;
+  };
+  // An unmatched point's depth from the forward-warped old point jw (wider: not its own).
+  auto setWarpPrior = [&](EdgePoint& p, int jw) {
+    p.inv_depth = prop_rho_[jw];
+    p.inv_depth_sigma = 1.5f * prop_sigma_[jw];
+  };
   // Kalman update of a point with one observation (or the gate's rejection).
   auto fuse = [&](EdgePoint& p, double rho_pr, double sig_pr, double rho_obs, double sig_obs,
                   int matches) {
@@ -214,9 +220,7 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
       sig = 2.0 * sig_pr;
       matches = 0;
     }
-    p.inv_depth = static_cast<float>(std::min(rho_max, std::max(rho_min, rho)));
-    p.inv_depth_sigma = static_cast<float>(sig);
-    p.matches = matches;
+    setPrior(p, rho, sig, matches);
   };
 
   // Ideal pixel of prev for inverse depth rho of a new point with ray r: the prev-frame
@@ -295,8 +299,7 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
     if (j < 0) {
       if (jw >= 0) {
         ++st.warp_prior;
-        p.inv_depth = static_cast<float>(prop_rho_[jw]);
-        p.inv_depth_sigma = static_cast<float>(1.5 * prop_sigma_[jw]);
+        setWarpPrior(p, jw);
         if (vote) obs_.push_back({static_cast<int>(i), Obs::kWarp, jw, 0.0, 0.0, 0});
       } else {
         ++st.fresh;
@@ -352,13 +355,11 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
         }
       }
     }
-    p.inv_depth = static_cast<float>(std::min(rho_max, std::max(rho_min, rho)));
-    p.inv_depth_sigma = static_cast<float>(sig);
-    p.matches = matches;
+    setPrior(p, rho, sig, matches);
     if (vote) obs_.push_back({static_cast<int>(i), Obs::kMatched, j, 0.0, 0.0, matches});
   }
-  double k = 0.0;
   if (vote) {
+    double k = 0.0;  // log of the factor |t| was short by
     // Weighted median of the log ratios: robust to wrong matches and to the points whose
     // depth really changed (moving objects, occlusions).
     if (static_cast<int>(votes_.size()) >= params_.scale_consistency_min_points) {
@@ -381,7 +382,7 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
     // matches stand and each observation simply scales by e^-k), then fuse.
     const double c = std::exp(-k);
     if (k != 0.0) {
-      const Eigen::Vector3d tk = t * std::exp(k);
+      const Eigen::Vector3d tk = t * st.obs_scale;
       Eigen::Vector3d q;
       for (size_t j = 0; j < old_pts.size(); ++j)
         if (std::isfinite(prop_rho_[j]) && !propagate(j, tk, &q))
@@ -394,19 +395,16 @@ double DepthMapper::pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
       if (o.kind == Obs::kObserved) {
         fuse(p, rho_pr, sig_pr, o.rho_obs * c, o.sig_obs * c, o.matches);
       } else if (k != 0.0 && o.kind == Obs::kWarp) {
-        p.inv_depth = static_cast<float>(rho_pr);
-        p.inv_depth_sigma = static_cast<float>(1.5 * sig_pr);
+        setWarpPrior(p, o.j);
       } else if (k != 0.0) {
-        p.inv_depth = static_cast<float>(std::min(rho_max, std::max(rho_min, rho_pr)));
-        p.inv_depth_sigma = static_cast<float>(sig_pr);
+        setPrior(p, rho_pr, sig_pr, o.matches);
       }
     }
   }
   cur->has_depth = true;
   if (params_.regularize) st.regularized = regularize(cur);
   st.median_inv_depth = medianInvDepth(*cur, 2);
-  *stats_out = st;
-  return k;
+  if (stats) *stats = st;
 }
 
 int DepthMapper::regularize(VoFrame* f) {

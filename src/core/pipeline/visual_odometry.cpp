@@ -272,9 +272,9 @@ void VisualOdometry::processFrame(double stamp_s, const cv::Mat& gray, FrameResu
       m.mapper.update(m.ref, T_cur_kf, m.cam, &m.work, &ms, !hooked);
       out->map_matched_points = ms.matched;
       out->depth_updates = ms.updated;
-      // The map's estimate of the tracked |t| error (mapping/scale_consistency_pose).
-      if (m.params.mapping.scale_consistency && m.params.mapping.scale_consistency_pose &&
-          ms.obs_scale != 1.0)
+      // The map's estimate of the tracked |t| error (mapping/scale_consistency_pose; the
+      // factor is 1 unless the scale consistency ran and corrected this frame).
+      if (m.params.mapping.scale_consistency_pose && ms.obs_scale != 1.0)
         T_cur_kf.translation() *= ms.obs_scale;
       Eigen::Isometry3d T_odom_cur = m.T_odom_ref * T_cur_kf.inverse();
       if (dt_last > 0) {

@@ -9,6 +9,14 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// d t / d [v, w] of the translation t of a pose under a left perturbation exp([v, w]) T.
+Eigen::Matrix<double, 3, 6> translationJacobian(const Eigen::Vector3d& t) {
+  Eigen::Matrix<double, 3, 6> J;
+  J.leftCols<3>().setIdentity();
+  J.rightCols<3>() = -skew(t);
+  return J;
+}
+
 inline double huberCost(double r, double k) {
   const double a = std::abs(r);
   return a <= k ? 0.5 * r * r : k * (a - 0.5 * k);
@@ -272,9 +280,7 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
       if (w_t > 0.0) {
         const Eigen::Vector3d t = Tx.translation();
         const Eigen::Vector3d r = t - t_guess;
-        Eigen::Matrix<double, 3, 6> J;  // d t / d [v, w] for a left perturbation
-        J.leftCols<3>().setIdentity();
-        J.rightCols<3>() = -skew(t);
+        const Eigen::Matrix<double, 3, 6> J = translationJacobian(t);
         ev->cost += 0.5 * w_t * r.squaredNorm();
         ev->H.noalias() += w_t * J.transpose() * J;
         ev->g.noalias() += w_t * J.transpose() * r;
@@ -338,10 +344,7 @@ bool Tracker::track(const VoFrame& prev, const VoFrame& cur, const CameraModel& 
     // Remove the translation prior: Newton step of the remaining cost (edges + rotation
     // prior) from the solution, where its gradient is minus the translation prior's.
     const Eigen::Vector3d t = T.translation();
-    Eigen::Matrix<double, 3, 6> J;
-    J.leftCols<3>().setIdentity();
-    J.rightCols<3>() = -skew(t);
-    const Vector6d g_p = w_t * J.transpose() * (t - t_guess);
+    const Vector6d g_p = w_t * translationJacobian(t).transpose() * (t - t_guess);
     Matrix6d H = e.H;
     if (use_prior) H.bottomRightCorner<3, 3>() += rot_prior->weight * Eigen::Matrix3d::Identity();
     for (int k = 0; k < 6; ++k) H(k, k) += 1e-12 + 1e-9 * H.trace();

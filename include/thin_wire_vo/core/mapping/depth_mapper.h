@@ -188,11 +188,6 @@ class DepthMapper {
   MappingParams params_;
   double cos_match_ = 0.0, cos_reg_ = 0.0;
   // Buffers reused across frames.
-  // The mapping; with vote (scale_consistency) the observations are deferred, the log scale
-  // error k of |t| is estimated from them, and the frame is fused with the translation
-  // corrected by e^k. Returns k (0: none or not applied).
-  double pass(const VoFrame& prev, const Eigen::Isometry3d& T_cur_prev, const CameraModel& cam,
-              VoFrame* cur, MappingStats* stats, bool vote);
   std::vector<float> prop_rho_, prop_sigma_;
   // Deferred depth observations of the new points (scale_consistency).
   struct Obs {
