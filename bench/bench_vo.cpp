@@ -2,7 +2,7 @@
 // IMU), single thread, on a rendered synth_walk street sequence at 320x240, 752x480 and
 // 1280x720. Frames are pre-rendered and played forwards and backwards (so the motion stays
 // continuous). Prints per-stage medians as counters (edges_ms, tracking_ms, mapping_ms,
-// total_ms) plus the number of edge points and tracking inliers.
+// wires_ms, total_ms: the whole pipeline) plus the number of edge points and tracking inliers.
 //
 // Memory: `bench_vo --rss_frames=N [--rss_size=752x480]` instead runs N frames and prints
 // the resident set size (VmRSS from /proc/self/status) every 1000 frames (18000 frames =
@@ -81,6 +81,8 @@ void BM_VoFrame(benchmark::State& state) {
       sequence(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   twv::PipelineParams params;
   params.general.use_imu = false;
+  // Arg 2: edge points the threshold controller holds (0: the default configuration).
+  if (state.range(2) > 0) params.edges.target_points = static_cast<int>(state.range(2));
   twv::Pipeline pipe(params);
   std::string err;
   if (!pipe.setCamera(seq.cam, &err)) {
@@ -92,7 +94,7 @@ void BM_VoFrame(benchmark::State& state) {
   twv::FrameResult r;
   // Warm up: threshold controller, map initialisation and bootstrap.
   for (; k < 2 * n; ++k) pipe.processFrame(k * seq.dt, seq.frames[pingPong(k, n)], &r);
-  std::vector<double> e, t, m, tot, pts, inl;
+  std::vector<double> e, t, m, w, tot, pts, inl;
   int tracked = 0;
   for (auto _ : state) {
     pipe.processFrame(k * seq.dt, seq.frames[pingPong(k, n)], &r);
@@ -100,6 +102,7 @@ void BM_VoFrame(benchmark::State& state) {
     e.push_back(r.times.edges);
     t.push_back(r.times.tracking);
     m.push_back(r.times.mapping);
+    w.push_back(r.times.wires);
     tot.push_back(r.times.total);
     pts.push_back(r.edge_points);
     inl.push_back(r.matched_points);
@@ -108,6 +111,7 @@ void BM_VoFrame(benchmark::State& state) {
   state.counters["edges_ms"] = median(e);
   state.counters["tracking_ms"] = median(t);
   state.counters["mapping_ms"] = median(m);
+  state.counters["wires_ms"] = median(w);  // the wire stage (labelling; no alerts: no IMU)
   state.counters["total_ms"] = median(tot);
   state.counters["edge_pts"] = median(pts);
   state.counters["inliers"] = median(inl);
@@ -115,9 +119,11 @@ void BM_VoFrame(benchmark::State& state) {
 }
 
 BENCHMARK(BM_VoFrame)
-    ->Args({320, 240})
-    ->Args({752, 480})
-    ->Args({1280, 720})
+    ->ArgNames({"w", "h", "points"})
+    ->Args({320, 240, 0})
+    ->Args({752, 480, 0})
+    ->Args({1280, 720, 0})
+    ->Args({752, 480, 6000})  // the speed target of the VO issue is stated at ~6000 points
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -15,7 +15,9 @@
 #   --build    (re)build synth_walk, process_dataset and evaluate first (default: only if missing)
 # Environment: TWV_BUILD_DIR (default build), TWV_SUITE_CACHE (default $BUILD_DIR/suite_cache),
 #   TWV_SUITE_TIMEOUT (s per stage, default 1800), TWV_SUITE_PROCESS_ARGS (extra args for
-#   process_dataset), TWV_JOBS (compile jobs when building, default 1).
+#   process_dataset), TWV_JOBS (compile jobs when building, default 1), TWV_SUITE_ORACLE
+#   (diagnostics: an --oracle-part of process_dataset, e.g. all; the tracked motion is then
+#   replaced by each walk's ground truth, to bound what better odometry would give).
 # Exit status: 0 if every scene ran and was scored, 1 if any scene FAILed, 2 on bad usage.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -130,6 +132,8 @@ run_one() {
     [ "$NO_IMU" = 1 ] && extra+=(--no-imu)
     # shellcheck disable=SC2206
     [ -n "${TWV_SUITE_PROCESS_ARGS:-}" ] && extra+=(${TWV_SUITE_PROCESS_ARGS})
+    [ -n "${TWV_SUITE_ORACLE:-}" ] &&
+      extra+=(--oracle-motion "$gt/groundtruth.tum" --oracle-part "$TWV_SUITE_ORACLE")
     timeout "$TIMEOUT" "$BIN/process_dataset" --input "$input" --out "$run" "${extra[@]}" \
       > "$log.process.log" 2>&1
     local rc=$?

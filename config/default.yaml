@@ -13,7 +13,7 @@ general:
 edges:
   sigma0: 1  # px, fine Gaussian sigma; the gradient is taken on this scale
   sigma1: 1.6  # px, coarse Gaussian sigma of the difference of Gaussians
-  target_points: 6000  # edge points kept after filtering that the threshold controller holds (at 752x480; scaled with image area)
+  target_points: 12000  # edge points kept after filtering that the threshold controller holds (at 752x480; scaled with image area)
   initial_threshold: 8  # grey/px, starting gradient-norm threshold
   min_threshold: 1  # grey/px, lower bound of the automatic threshold
   max_threshold: 200  # grey/px, upper bound of the automatic threshold

@@ -286,14 +286,20 @@ TEST(Pipeline, RescaleHookScalesTrajectoryAndDepth) {
   for (int k = 20; k < 30; ++k) run.frame(k, k * kDt);
   const FrameResult after = run.results.back();
   ASSERT_EQ(after.state, TrackState::kTracking);
-  // Motion after the rescale continues at twice the scale.
-  const double d_before =
-      (before.T_odom_cam.translation() - run.results[9].T_odom_cam.translation()).norm();
+  // Motion after the rescale continues at twice the scale. A control run on the same frames
+  // without the rescale (the pipeline is deterministic) takes the VO's own scale drift over
+  // these early frames out of the comparison.
+  Runner control;
+  for (int k = 0; k < 30; ++k) control.frame(k, k * kDt);
+  ASSERT_EQ(control.results.back().state, TrackState::kTracking);
   const double d_after =
       (after.T_odom_cam.translation() - 2.0 * before.T_odom_cam.translation()).norm();
-  const double t_before = (run.truth[19].translation() - run.truth[9].translation()).norm();
-  const double t_after = (run.truth[29].translation() - run.truth[19].translation()).norm();
-  EXPECT_NEAR((d_after / t_after) / (d_before / t_before), 2.0, 0.3);
+  const double d_control =
+      (control.results[29].T_odom_cam.translation() - control.results[19].T_odom_cam.translation())
+          .norm();
+  printf("after the rescale: %.4f, control %.4f (ratio %.3f)\n", d_after, d_control,
+         d_after / d_control);
+  EXPECT_NEAR(d_after / d_control, 2.0, 0.02);
 }
 
 // The motion hook (diagnostics: process_dataset --oracle-motion) sees the tracked motion and

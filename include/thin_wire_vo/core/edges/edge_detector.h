@@ -27,8 +27,10 @@ struct EdgeParams {
   double sigma0 = 1.0;  // px, fine Gaussian (gradient is taken on this scale)
   double sigma1 = 1.6;  // px, coarse Gaussian of the DoG
   // Points kept after filtering that the threshold controller aims for at 752x480 (scaled
-  // by image area).
-  int target_points = 6000;
+  // by image area). More points constrain the tracked translation better: suite seeds 1-4,
+  // 6000 / 9000 / 12000 / 15000 points: Sim(3) ATE 2.8 / 2.3 / 2.0 / 1.8 %, walking scale
+  // error 13 / 11 / 8 / 8 %, for 3.6 / 5.1 / 6.7 / 8.0 ms per frame in all.
+  int target_points = 12000;
   double initial_threshold = 8.0;  // grey/px, starting gradient-norm threshold
   double min_threshold = 1.0;      // grey/px, controller lower bound
   double max_threshold = 200.0;    // grey/px, controller upper bound
