@@ -143,6 +143,11 @@ uint32_t AlertStateMachine::startBlocks(const HazardGeometry& geo, double confid
   if (!(confidence >= p.min_alert_confidence)) b |= kLowConfidence;
   if (recentHits(p.alert_window) < p.alert_start_hits) b |= kFewHits;
   if (!(geo.distance_m >= p.min_start_distance_m)) b |= kTooNear;
+  // While walking, far crossings (the least certain depths) wait until contact is this near
+  // in time; a running alert is not ended by it.
+  if (p.max_alert_start_ttc_s > 0.0 && geo.time_to_contact_s > p.max_alert_start_ttc_s &&
+      std::isfinite(geo.time_to_contact_s))
+    b |= kTooFar;
   return b;
 }
 

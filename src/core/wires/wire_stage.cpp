@@ -80,6 +80,7 @@ struct Track {
   double last_seen = 0.0, last_out_of_view = -1e300;
   double iso_behind = 0.0, iso_same = 0.0;
   double rel_sigma = 1.0, range_m = 0.0;
+  double epipolar_sin = 1.0;  // median |sin| of its edges' image angle to the epipolar lines
   bool confirmed_once = false, confirmed = false;
   bool observed_now = false;
   std::vector<int> frame_points;             // point ids observed this frame (labelling)
@@ -157,6 +158,9 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   nonneg("min_alert_length_m", p.min_alert_length_m);
   nonneg("min_crossing_angle_deg", p.min_crossing_angle_deg);
   nonneg("min_alert_crossing_angle_deg", p.min_alert_crossing_angle_deg);
+  nonneg("min_alert_epipolar_angle_deg", p.min_alert_epipolar_angle_deg);
+  nonneg("max_alert_rel_sigma", p.max_alert_rel_sigma);
+  nonneg("max_alert_start_ttc_s", p.max_alert_start_ttc_s);
   positive("max_ground_disagreement_m", p.max_ground_disagreement_m);
   if (e.tellp() == 0) {
     if (!(p.max_depth_m > p.min_depth_m))
@@ -414,6 +418,16 @@ struct WireStage::Impl {
   double polylineGate(const std::vector<Polyline>& lines, const Fragment& f, double gate_px) const {
     if (f.img_px.empty() || lines.empty()) return std::numeric_limits<double>::infinity();
     const float g = static_cast<float>(3.0 * gate_px);
+    // Only polylines whose box (grown by g) meets the fragment's box can be near any of its
+    // points (most pairs are far apart: this keeps the association cost near linear).
+    Eigen::Vector2f lo = f.img_px[0], hi = f.img_px[0];
+    for (const Eigen::Vector2f& q : f.img_px) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
+    std::vector<const Polyline*> near;
+    for (const Polyline& pl : lines)
+      if (hi.x() >= pl.xmin - g && lo.x() <= pl.xmax + g && hi.y() >= pl.ymin - g &&
+          lo.y() <= pl.ymax + g)
+        near.push_back(&pl);
+    if (near.empty()) return std::numeric_limits<double>::infinity();
     std::vector<double> dist;
     int aligned = 0;
     const float cmin = static_cast<float>(cosDeg(params.assoc_max_angle_deg));
@@ -421,7 +435,8 @@ struct WireStage::Impl {
       const Eigen::Vector2f& q = f.img_px[k];
       float best = 1e30f;
       Eigen::Vector2f best_dir(1.f, 0.f);
-      for (const Polyline& pl : lines) {
+      for (const Polyline* pp : near) {
+        const Polyline& pl = *pp;
         if (q.x() < pl.xmin - g || q.x() > pl.xmax + g || q.y() < pl.ymin - g ||
             q.y() > pl.ymax + g)
           continue;
@@ -1232,12 +1247,12 @@ struct WireStage::Impl {
       int chain0 = t.frame_points.empty() ? -1 : edges->points[t.frame_points[0]].chain;
       std::fprintf(dump,
                    "T %u %d %d %d %d %.2f %.3f %.2f %d %.2f %.2f %d %.2f %d %.3f %.3f %.3f %.3f "
-                   "%.3f %.3f %.3f %.3f %.3f %d %d %d %.3f\n",
+                   "%.3f %.3f %.3f %.3f %.3f %d %d %d %.3f %.3f\n",
                    t.id, t.confirmed ? 1 : 0, t.observed_now ? 1 : 0, t.recentHits(5),
                    t.triangulated ? 1 : 0, t.isolationScore(), t.curve.length(), t.range_m,
                    t.geo.hazard ? 1 : 0, t.geo.distance_m, t.geo.height_m, t.geo.level, t.rel_sigma,
                    act ? 1 : 0, mid.x(), mid.y(), mid.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(),
-                   chain0, t.alert.recentHits(5), t.alert_block, confidence(t));
+                   chain0, t.alert.recentHits(5), t.alert_block, confidence(t), t.epipolar_sin);
     }
   }
 
@@ -1248,6 +1263,47 @@ struct WireStage::Impl {
         std::min(1.0, std::max(0.2, 1.0 - t.rel_sigma / p.max_rel_inv_depth_sigma));
     const double c_iso = std::min(1.0, t.isolationScore() / 0.75);
     return std::min(1.0, std::max(0.0, c_hits * c_depth * c_iso));
+  }
+
+  // Image angle of each observed track's edges to the epipolar lines of walking: the rays
+  // from the focus of expansion (FoE, the walking direction's image). An edge along them
+  // slides along itself as the user walks: its depth is not measured by parallax, only by
+  // the prior and the map's smoothing, and a 3D fit of such a line (a facade line or kerb
+  // towards the vanishing point) can pass as a wire crossing ahead; the 3D crossing test
+  // cannot catch it, as it relies on that very depth. Only the edges in the corridor's image
+  // (at the track's range) count where there are enough: a wire just below or above the
+  // camera crosses the epipolar lines steeply there and runs along them only far to the side.
+  void updateEpipolarAngles() {
+    const WireParams& p = params;
+    const Eigen::Matrix3d R_cam_odom = in->T_odom_cam.linear().transpose();
+    const Eigen::Vector3d d_cam = R_cam_odom * walk.forward_odom;
+    if (d_cam.z() < 0.1 * d_cam.norm()) return;  // walking direction out of view: keep
+    const Eigen::Vector2d foe_n(d_cam.x() / d_cam.z(), d_cam.y() / d_cam.z());
+    const Eigen::Vector3d l_cam = R_cam_odom * walk.left_odom;
+    const Eigen::Vector2d left_img = Eigen::Vector2d(l_cam.x(), l_cam.y()).normalized();
+    std::vector<double> all, corridor;
+    for (Track& t : tracks) {
+      if (!t.observed_now || t.frame_points.size() < 5) continue;
+      const double half_n =
+          (p.corridor_half_width_m + p.corridor_margin_m) / std::max(0.5, t.range_m);
+      all.clear();
+      corridor.clear();
+      for (int pid : t.frame_points) {
+        const EdgePoint& e = edges->points[pid];
+        if (e.grad_norm <= 0.f) continue;
+        const Eigen::Vector2d r = cam->pixelToNormalized(e.pos_undist_px.cast<double>()) - foe_n;
+        if (r.norm() < 1e-6) continue;
+        // Square pixels assumed for the gradient direction (fx ~ fy).
+        const double sin_a =
+            std::abs(r.normalized().dot(e.grad.cast<double>() / static_cast<double>(e.grad_norm)));
+        all.push_back(sin_a);
+        if (std::abs(r.dot(left_img)) <= half_n) corridor.push_back(sin_a);
+      }
+      if (corridor.size() >= 5)
+        t.epipolar_sin = medianOf(corridor);
+      else if (all.size() >= 5)
+        t.epipolar_sin = medianOf(all);
+    }
   }
 
   void hazards(double stamp, WireFrameOutput* out) {
@@ -1278,6 +1334,7 @@ struct WireStage::Impl {
     // holds at any plausible scale (heights and the corridor scale with it only by tens of
     // cm), and a wire not told is the costly error. It is often low for the whole walk.
     const double c_scale = std::min(1.0, std::max(0.0, in->scale_confidence));
+    if (have_walk) updateEpipolarAngles();
     for (Track& t : tracks) {
       const double evidence = confidence(t);
       const double conf = evidence * c_scale;
@@ -1298,7 +1355,12 @@ struct WireStage::Impl {
         const bool long_enough = t.curve.length() >= p.min_alert_length_m;
         const bool crossing = sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0);
         const bool background_ok = !below || t.isolationScore() >= p.min_isolation_below_camera;
-        const bool alertable = t.confirmed && long_enough && crossing && background_ok;
+        const bool parallax =
+            t.epipolar_sin >= std::sin(p.min_alert_epipolar_angle_deg * M_PI / 180.0);
+        const bool depth_known =
+            t.triangulated || p.max_alert_rel_sigma <= 0.0 || t.rel_sigma <= p.max_alert_rel_sigma;
+        const bool alertable =
+            t.confirmed && long_enough && crossing && background_ok && parallax && depth_known;
         const bool active_before = t.alert.active();
         const bool on =
             t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p);
@@ -1309,6 +1371,8 @@ struct WireStage::Impl {
           t.alert_block |= long_enough ? 0 : 2;
           t.alert_block |= crossing ? 0 : 4;
           t.alert_block |= background_ok ? 0 : 8;
+          t.alert_block |= parallax ? 0 : 128;
+          t.alert_block |= depth_known ? 0 : 256;
           t.alert_block |= static_cast<int>(t.alert.startBlocks(t.geo, evidence, p));
         }
         // Optionally (untriangulated_alert_min_distance_m > 0), near the user an alert is told

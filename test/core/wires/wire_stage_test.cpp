@@ -353,6 +353,33 @@ TEST(WireStage, LineAlongTheWalkingDirectionDoesNotAlert) {
   EXPECT_GT(run(12.0, p), 20);
 }
 
+TEST(WireStage, WireOnTheEpipolarLinesDoesNotAlert) {
+  // A straight line across the path at the camera's own height: its image is the horizon
+  // through the focus of expansion, so walking slides it along itself and parallax cannot
+  // measure its depth (on real images its map depths are the prior's). Facade lines and
+  // kerbs towards the vanishing point look the same in the image. The depths handed to the
+  // stage here are exact, so the 3D tests would pass: only the image-angle gate can stop it.
+  auto run = [&](double z, const WireParams& p) {
+    auto scene_at = [&](int, std::set<int>* wires) {
+      Scene s;
+      addBackground(&s);
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(segment({6.0, -4.0, z}, {6.0, 4.0, z}), true, true);
+      return s;
+    };
+    int alert_frames = 0;
+    for (const Frame& f : walk(50, scene_at, WalkOptions(), p))
+      alert_frames += f.out.alerts.empty() ? 0 : 1;
+    return alert_frames;
+  };
+  WireParams p;
+  ASSERT_GT(p.min_alert_epipolar_angle_deg, 3.0);
+  EXPECT_EQ(run(kCamZ, p), 0);
+  EXPECT_GT(run(kCamZ - 0.3, p), 20);  // torso height, 0.3 m below the camera: told
+  p.min_alert_epipolar_angle_deg = 0.0;
+  EXPECT_GT(run(kCamZ, p), 20);  // without the gate it would be told
+}
+
 TEST(WireStage, WireBelowTheCameraNeedsBackgroundBehindIt) {
   // Without any background there is no isolation evidence. Above the camera (sky behind)
   // that is no reason to stay silent; below it (the ground behind) it is.
@@ -789,6 +816,58 @@ TEST(WireStage, UntriangulatedAlertsAreWithheldOnlyNear) {
   }
   EXPECT_GT(near_told, 50);  // the default tells the wire up to the end of the walk
   EXPECT_EQ(near_gated, 0);
+}
+
+// max_alert_start_ttc_s: while walking, a far crossing starts its alert only once contact is
+// that near in time; without the limit it is told as soon as it is confirmed.
+TEST(WireStage, FarCrossingStartsItsAlertWithinTheTimeToContactLimit) {
+  auto scene_at = [](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(headWire(9.0), true, true);
+    return s;
+  };
+  const int frames = 120;  // 5.6 m of walking, from 9 m to 3.4 m before the wire
+  auto first_alert_distance = [&](const WireParams& p) {
+    const auto log = walk(frames, scene_at, WalkOptions(), p);
+    for (int k = 0; k < frames; ++k)
+      if (!log[k].out.alerts.empty()) {
+        for (int j = k; j < frames; ++j)
+          EXPECT_EQ(log[j].out.alerts.size(), 1u) << "once started it holds, frame " << j;
+        return 9.0 - log[k].x_cam;
+      }
+    return -1.0;
+  };
+  WireParams p;
+  ASSERT_GT(p.max_alert_start_ttc_s, 2.5);
+  const double limit_m = p.max_alert_start_ttc_s * kSpeed;  // m ahead at 1.4 m/s
+  const double d_limited = first_alert_distance(p);
+  p.max_alert_start_ttc_s = 0.0;
+  const double d_free = first_alert_distance(p);
+  printf("first alert %.2f m ahead with the limit (%.2f m), %.2f m without\n", d_limited, limit_m,
+         d_free);
+  EXPECT_LE(d_limited, limit_m + 0.1);
+  EXPECT_GT(d_limited, limit_m - 0.5);  // told promptly once within the limit
+  EXPECT_GT(d_free, limit_m + 0.5);
+}
+
+// max_alert_rel_sigma: a track whose curve rests on the map fit alone (no multi-view
+// triangulation) starts an alert only if that fit's relative depth sigma is below the limit.
+TEST(WireStage, AlertNeedsAMeasuredDepthOrATriangulation) {
+  auto alert_frames = [](const WireParams& p) {
+    int n = 0;
+    for (const Frame& f : walk(50, headWireScene, WalkOptions(), p)) n += !f.out.alerts.empty();
+    return n;
+  };
+  WireParams p;
+  p.triangulate = false;
+  p.max_alert_rel_sigma = 0.0;  // no limit
+  EXPECT_GT(alert_frames(p), 30);
+  p.max_alert_rel_sigma = 1e-4;  // below any fit's sigma: nothing measured well enough
+  EXPECT_EQ(alert_frames(p), 0);
+  p.triangulate = true;  // the rays of several views measure it: told again
+  EXPECT_GT(alert_frames(p), 20);
 }
 
 }  // namespace

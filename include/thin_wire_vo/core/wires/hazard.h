@@ -63,7 +63,7 @@ class AlertStateMachine {
   // The start conditions of update() besides confirmation and hazard geometry that fail for
   // this frame's evidence (after update(), whose history then holds the frame), as bits
   // (0: all met). Values as in the wire stage's debug dump.
-  enum StartBlock : uint32_t { kLowConfidence = 16, kFewHits = 32, kTooNear = 64 };
+  enum StartBlock : uint32_t { kLowConfidence = 16, kFewHits = 32, kTooNear = 64, kTooFar = 512 };
   uint32_t startBlocks(const HazardGeometry& geo, double confidence, const WireParams& p) const;
   bool active() const { return active_; }
   // Geometry reported while active (the last hazardous one during a hold).

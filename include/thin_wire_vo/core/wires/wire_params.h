@@ -85,6 +85,18 @@ struct WireParams {
       25.0;  // deg, wire vs walking direction; below: a line along the path, passed once beside it
   double min_alert_crossing_angle_deg =
       30.0;  // deg, wire vs walking direction below which no alert starts (depth unobservable)
+  double min_alert_epipolar_angle_deg =
+      20.0;  // deg, median image angle of a wire's edges to the epipolar lines of walking
+  // (suite seeds 1-6 at 12000 edge points, off / 10 / 15 / 20 deg: false-alert events
+  // 84 / 64 / 58 / 52, hazard wires alerted >= 2 s ahead 30 / 27 / 27 / 27 of 48)
+  // Relative depth sigma (map fit at the median point) above which a track whose curve has
+  // not been triangulated from several views may not start an alert (0 = no limit). Suite
+  // seeds 1-6: false-alert events 52 -> 51, alerts unchanged.
+  double max_alert_rel_sigma = 0.5;
+  // s, while walking no alert starts farther ahead in time (0 = off). Suite seeds 1-6 (48
+  // walks), off / 6 / 5 / 4 s: false-alert events 51 / 42 / 38 / 31, hazard wires alerted
+  // >= 2 s ahead 27 / 26 / 26 / 25 of 48, at all 39 of 48 throughout.
+  double max_alert_start_ttc_s = 5.0;
   // m: an alert whose wire's 3D curve has not yet been triangulated from several views is
   // told only while its crossing is at least this far (0 = always told). Off by default: at
   // 6 m it cut the false-alert events of the synthetic suite by a quarter (42 -> 31 over
@@ -211,6 +223,19 @@ struct WireParams {
       "runs along the epipolar lines of forward motion, so its depth (and the 3D line itself) is "
       "not observable; such lines are edges seen end-on (poles, facade edges near the focus of "
       "expansion)");
+    v("min_alert_epipolar_angle_deg", min_alert_epipolar_angle_deg,
+      "deg, a wire whose edges in the image run closer than this (median) to the epipolar lines "
+      "of walking (the rays from the focus of expansion) does not start an alert: there the "
+      "parallax of walking does not measure depth, whatever its fitted 3D curve says (a facade "
+      "line or a kerb towards the vanishing point; also a wire at the camera's own height)");
+    v("max_alert_rel_sigma", max_alert_rel_sigma,
+      "relative depth sigma of the map fit above which a wire track not yet triangulated from "
+      "several views does not start an alert: its depth, hence its distance, height and even "
+      "whether it crosses the path, is not measured yet (0 = no limit)");
+    v("max_alert_start_ttc_s", max_alert_start_ttc_s,
+      "s, while walking an alert starts only once the time to contact is below this (0 = no "
+      "limit; standing still, max_alert_distance_m alone applies): far crossings have the "
+      "least certain depths, and a warning far earlier than needed is a false alarm when wrong");
     v("untriangulated_alert_min_distance_m", untriangulated_alert_min_distance_m,
       "m, an alert about a wire whose 3D curve has not yet been triangulated from the rays of "
       "several views (the parallax of walking) is told only while its crossing is at least this "
