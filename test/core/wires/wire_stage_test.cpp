@@ -116,6 +116,24 @@ Scene headWireScene(int, std::set<int>* wires) {
   return s;
 }
 
+// A walk with a textured background and one hanging line, and the frames that carry an alert.
+std::vector<Frame> walkPast(const std::vector<Eigen::Vector3d>& wire, int frames,
+                            const WireParams& p) {
+  auto scene_at = [&](int, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(wire, true, true);
+    return s;
+  };
+  return walk(frames, scene_at, WalkOptions(), p);
+}
+int alertFrames(const std::vector<Eigen::Vector3d>& wire, int frames, const WireParams& p) {
+  int n = 0;
+  for (const Frame& f : walkPast(wire, frames, p)) n += f.out.alerts.empty() ? 0 : 1;
+  return n;
+}
+
 TEST(WireStage, OnlyTheCatenaryBecomesAWireNotTheFacadeLineOrTheKerb) {
   const auto wire = headWire(5.0);
   auto scene_at = [&](int, std::set<int>* wires) {
@@ -330,18 +348,7 @@ TEST(WireStage, LineAlongTheWalkingDirectionDoesNotAlert) {
   auto run = [&](double angle_deg, const WireParams& p) {
     const double a = angle_deg * M_PI / 180.0;
     const Eigen::Vector3d c(6.0, 0.0, 1.9), d(std::cos(a), std::sin(a), 0.0);
-    const auto wire = catenary(c - 3.0 * d, c + 3.0 * d, 0.1);
-    auto scene_at = [&](int, std::set<int>* wires) {
-      Scene s;
-      addBackground(&s);
-      wires->insert(static_cast<int>(s.objects.size()));
-      s.add(wire, true, true);
-      return s;
-    };
-    int alert_frames = 0;
-    for (const Frame& f : walk(60, scene_at, WalkOptions(), p))
-      alert_frames += f.out.alerts.empty() ? 0 : 1;
-    return alert_frames;
+    return alertFrames(catenary(c - 3.0 * d, c + 3.0 * d, 0.1), 60, p);
   };
   WireParams p;
   ASSERT_GT(p.min_alert_crossing_angle_deg, 12.0);
@@ -360,17 +367,7 @@ TEST(WireStage, WireOnTheEpipolarLinesDoesNotAlert) {
   // kerbs towards the vanishing point look the same in the image. The depths handed to the
   // stage here are exact, so the 3D tests would pass: only the image-angle gate can stop it.
   auto run = [&](double z, const WireParams& p) {
-    auto scene_at = [&](int, std::set<int>* wires) {
-      Scene s;
-      addBackground(&s);
-      wires->insert(static_cast<int>(s.objects.size()));
-      s.add(segment({6.0, -4.0, z}, {6.0, 4.0, z}), true, true);
-      return s;
-    };
-    int alert_frames = 0;
-    for (const Frame& f : walk(50, scene_at, WalkOptions(), p))
-      alert_frames += f.out.alerts.empty() ? 0 : 1;
-    return alert_frames;
+    return alertFrames(segment({6.0, -4.0, z}, {6.0, 4.0, z}), 50, p);
   };
   WireParams p;
   ASSERT_GT(p.min_alert_epipolar_angle_deg, 3.0);
@@ -778,20 +775,13 @@ TEST(WireStage, TriangulatedWireIsToldNearWhenUntriangulatedAlertsAreWithheld) {
 // what the default tells, a crossing at least that far is told as by default, and a wire
 // never triangulated (multi-view refinement off here) is not told nearer.
 TEST(WireStage, UntriangulatedAlertsAreWithheldOnlyNear) {
-  auto scene_at = [](int, std::set<int>* wires) {
-    Scene s;
-    addBackground(&s);
-    wires->insert(static_cast<int>(s.objects.size()));
-    s.add(headWire(9.0), true, true);
-    return s;
-  };
   WireParams depth_only;
   depth_only.triangulate = false;
   WireParams withheld = depth_only;
   withheld.untriangulated_alert_min_distance_m = 6.0;
   const int frames = 150;  // 7 m of walking, from 9 m to 2 m before the wire
-  const auto told = walk(frames, scene_at, WalkOptions(), depth_only);
-  const auto gated = walk(frames, scene_at, WalkOptions(), withheld);
+  const auto told = walkPast(headWire(9.0), frames, depth_only);
+  const auto gated = walkPast(headWire(9.0), frames, withheld);
   int far_told = 0;
   for (int k = 0; k < frames; ++k) {
     const auto& a = told[k].out.alerts;
@@ -821,16 +811,9 @@ TEST(WireStage, UntriangulatedAlertsAreWithheldOnlyNear) {
 // max_alert_start_ttc_s: while walking, a far crossing starts its alert only once contact is
 // that near in time; without the limit it is told as soon as it is confirmed.
 TEST(WireStage, FarCrossingStartsItsAlertWithinTheTimeToContactLimit) {
-  auto scene_at = [](int, std::set<int>* wires) {
-    Scene s;
-    addBackground(&s);
-    wires->insert(static_cast<int>(s.objects.size()));
-    s.add(headWire(9.0), true, true);
-    return s;
-  };
   const int frames = 120;  // 5.6 m of walking, from 9 m to 3.4 m before the wire
   auto first_alert_distance = [&](const WireParams& p) {
-    const auto log = walk(frames, scene_at, WalkOptions(), p);
+    const auto log = walkPast(headWire(9.0), frames, p);
     for (int k = 0; k < frames; ++k)
       if (!log[k].out.alerts.empty()) {
         for (int j = k; j < frames; ++j)
@@ -855,11 +838,7 @@ TEST(WireStage, FarCrossingStartsItsAlertWithinTheTimeToContactLimit) {
 // max_alert_rel_sigma: a track whose curve rests on the map fit alone (no multi-view
 // triangulation) starts an alert only if that fit's relative depth sigma is below the limit.
 TEST(WireStage, AlertNeedsAMeasuredDepthOrATriangulation) {
-  auto alert_frames = [](const WireParams& p) {
-    int n = 0;
-    for (const Frame& f : walk(50, headWireScene, WalkOptions(), p)) n += !f.out.alerts.empty();
-    return n;
-  };
+  auto alert_frames = [](const WireParams& p) { return alertFrames(headWire(5.0), 50, p); };
   WireParams p;
   p.triangulate = false;
   p.max_alert_rel_sigma = 0.0;  // no limit
