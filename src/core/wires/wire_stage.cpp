@@ -114,6 +114,7 @@ double medianOf(std::vector<double> v) {
 }
 
 double cosDeg(double deg) { return std::cos(deg * M_PI / 180.0); }
+double sinDeg(double deg) { return std::sin(deg * M_PI / 180.0); }
 
 double groundZ(const WireFrameInput& in, const WireParams& p) {
   const double from_height = in.T_odom_cam.translation().z() - in.camera_height_m;
@@ -418,16 +419,6 @@ struct WireStage::Impl {
   double polylineGate(const std::vector<Polyline>& lines, const Fragment& f, double gate_px) const {
     if (f.img_px.empty() || lines.empty()) return std::numeric_limits<double>::infinity();
     const float g = static_cast<float>(3.0 * gate_px);
-    // Only polylines whose box (grown by g) meets the fragment's box can be near any of its
-    // points (most pairs are far apart: this keeps the association cost near linear).
-    Eigen::Vector2f lo = f.img_px[0], hi = f.img_px[0];
-    for (const Eigen::Vector2f& q : f.img_px) lo = lo.cwiseMin(q), hi = hi.cwiseMax(q);
-    std::vector<const Polyline*> near;
-    for (const Polyline& pl : lines)
-      if (hi.x() >= pl.xmin - g && lo.x() <= pl.xmax + g && hi.y() >= pl.ymin - g &&
-          lo.y() <= pl.ymax + g)
-        near.push_back(&pl);
-    if (near.empty()) return std::numeric_limits<double>::infinity();
     std::vector<double> dist;
     int aligned = 0;
     const float cmin = static_cast<float>(cosDeg(params.assoc_max_angle_deg));
@@ -435,8 +426,7 @@ struct WireStage::Impl {
       const Eigen::Vector2f& q = f.img_px[k];
       float best = 1e30f;
       Eigen::Vector2f best_dir(1.f, 0.f);
-      for (const Polyline* pp : near) {
-        const Polyline& pl = *pp;
+      for (const Polyline& pl : lines) {
         if (q.x() < pl.xmin - g || q.x() > pl.xmax + g || q.y() < pl.ymin - g ||
             q.y() > pl.ymax + g)
           continue;
@@ -1353,10 +1343,9 @@ struct WireStage::Impl {
         const double cam_h = in->T_odom_cam.translation().z() - ground_z;
         const bool below = t.geo.hazard && t.geo.height_m < cam_h;
         const bool long_enough = t.curve.length() >= p.min_alert_length_m;
-        const bool crossing = sin_cross >= std::sin(p.min_alert_crossing_angle_deg * M_PI / 180.0);
+        const bool crossing = sin_cross >= sinDeg(p.min_alert_crossing_angle_deg);
         const bool background_ok = !below || t.isolationScore() >= p.min_isolation_below_camera;
-        const bool parallax =
-            t.epipolar_sin >= std::sin(p.min_alert_epipolar_angle_deg * M_PI / 180.0);
+        const bool parallax = t.epipolar_sin >= sinDeg(p.min_alert_epipolar_angle_deg);
         const bool depth_known =
             t.triangulated || p.max_alert_rel_sigma <= 0.0 || t.rel_sigma <= p.max_alert_rel_sigma;
         const bool alertable =

@@ -85,10 +85,11 @@ struct WireParams {
       25.0;  // deg, wire vs walking direction; below: a line along the path, passed once beside it
   double min_alert_crossing_angle_deg =
       30.0;  // deg, wire vs walking direction below which no alert starts (depth unobservable)
-  double min_alert_epipolar_angle_deg =
-      20.0;  // deg, median image angle of a wire's edges to the epipolar lines of walking
-  // (suite seeds 1-6 at 12000 edge points, off / 10 / 15 / 20 deg: false-alert events
-  // 84 / 64 / 58 / 52, hazard wires alerted >= 2 s ahead 30 / 27 / 27 / 27 of 48)
+  // deg, median image angle of a wire's edges to the epipolar lines of walking below which
+  // no alert starts. Suite seeds 1-6 at 12000 edge points, off / 10 / 15 / 20 deg:
+  // false-alert events 84 / 64 / 58 / 52, hazard wires alerted >= 2 s ahead 30 / 27 / 27 / 27
+  // of 48.
+  double min_alert_epipolar_angle_deg = 20.0;
   // Relative depth sigma (map fit at the median point) above which a track whose curve has
   // not been triangulated from several views may not start an alert (0 = no limit). Suite
   // seeds 1-6: false-alert events 52 -> 51, alerts unchanged.
