@@ -55,6 +55,7 @@ for l in open(dump_path):
     elif f[0] == 'C' and len(f) > 8: cur['C'].append(f[1:])
     elif f[0] == 'N': cur['N'].append(f[1:])
     elif f[0] == 'T': cur['T'].append(f[1:])
+NCR = {1: 'short', 2: 'curved', 3: 'thick'}  # N line field 9: why the 2D label rejected it
 ST = {0: 'fit', 1: 'shape', 2: 'ground', 3: 'vert', 4: 'fewdepth', 5: '?'}
 for wi, w in enumerate(wires):
     tc = w['contact_time_s']
@@ -86,12 +87,18 @@ for wi, w in enumerate(wires):
         for n in fr['N']:
             pts = [(float(n[2+2*k]), float(n[3+2*k])) for k in range(3)]
             ds = sorted(segdist(q, poly)[0] for q in pts)
-            if ds[1] < 4.0: nmiss += 1
+            if ds[1] < 4.0:
+                nmiss += 1
+                if len(n) > 8: C['nc_' + NCR.get(int(n[8]), '?')] += 1
         if nmiss: C['f_noncand'] += 1
         tr = [x for x in fr['T'] if x[23] in on]
         if tr: C['f_track'] += 1
         if any(x[1] == '1' for x in tr): C['f_conf'] += 1
-        if any(x[8] == '1' for x in tr): C['f_hazard'] += 1
+        if any(x[8] == '1' for x in tr):
+            C['f_hazard'] += 1
+            # Told distance of the hazardous track(s) against the GT distance to contact.
+            dt = [float(x[9]) for x in tr if x[8] == '1' and x[9] != 'nan']
+            if dt and d > 0.3: C['derr'] += sorted(dt)[len(dt) // 2] / d - 1; C['derr_n'] += 1
         if any(x[13] == '1' for x in tr): C['f_alert'] += 1
         elif any(x[8] == '1' for x in tr) and len(tr[0]) > 25:
             # Hazardous but not alerted: which start condition failed (any of its tracks).
@@ -103,7 +110,7 @@ for wi, w in enumerate(wires):
         if verbose:
             print(f"t {t:.2f} d {d:.2f} cand {stat} noncand {nmiss} tracks " +
                   ' '.join(f"[id{x[0]} c{x[1]} o{x[2]} h{x[3]} tri{x[4]} iso{x[5]} L{x[6]} r{x[7]} hz{x[8]} d{x[9]} h{x[10]} lv{x[11]} rs{x[12]} A{x[13]} ah{x[24]}]" for x in tr))
-    print("bin     frames f_cand f_noncand f_track f_conf f_hazard f_alert | cand fit shape ground vert fewdepth | npts nsamp nmatch zerr relsig | hazard, no alert: " + ' '.join(n for _, n in BLOCKS))
+    print("bin     frames f_cand f_noncand f_track f_conf f_hazard f_alert | cand fit shape ground vert fewdepth | npts nsamp nmatch zerr relsig | hazard, no alert: " + ' '.join(n for _, n in BLOCKS) + " | noncand chains: short curved thick | derr")
     for b, C in bins.items():
         n = max(1, C['cand']); ne = max(1, C['rhoerr_n'])
-        print(f"{b[0]:>2}-{b[1]:<3} {C['frames']:6d} {C['f_cand']:6d} {C['f_noncand']:9d} {C['f_track']:7d} {C['f_conf']:6d} {C['f_hazard']:8d} {C['f_alert']:7d} | {C['cand']:4d} {C['st_fit']:3d} {C['st_shape']:5d} {C['st_ground']:6d} {C['st_vert']:4d} {C['st_fewdepth']:8d} | {C['npts']/n:5.0f} {C['nsamp']/n:5.0f} {C['nmatch']/n:6.0f} {C['rhoerr']/ne:+.2f} {C['relsig']/ne:.2f} | " + ' '.join(f"{C['b_' + n]:{len(n)}d}" for _, n in BLOCKS))
+        print(f"{b[0]:>2}-{b[1]:<3} {C['frames']:6d} {C['f_cand']:6d} {C['f_noncand']:9d} {C['f_track']:7d} {C['f_conf']:6d} {C['f_hazard']:8d} {C['f_alert']:7d} | {C['cand']:4d} {C['st_fit']:3d} {C['st_shape']:5d} {C['st_ground']:6d} {C['st_vert']:4d} {C['st_fewdepth']:8d} | {C['npts']/n:5.0f} {C['nsamp']/n:5.0f} {C['nmatch']/n:6.0f} {C['rhoerr']/ne:+.2f} {C['relsig']/ne:.2f} | " + ' '.join(f"{C['b_' + n]:{len(n)}d}" for _, n in BLOCKS) + f" | {C['nc_short']:5d} {C['nc_curved']:6d} {C['nc_thick']:5d} | {C['derr']/max(1,C['derr_n']):+.2f}")

@@ -1012,7 +1012,11 @@ void EdgeDetector::labelWires(EdgeMap& out) {
   const float max_width = static_cast<float>(params_.wire_max_ridge_width_px);
   constexpr int kCurvWindow = 4;  // points; curvature from normal turning over this span
   for (EdgeChain& ch : out.chains) {
-    if (ch.length_px < params_.wire_min_length_px || ch.num_points < 2) continue;
+    ch.wire_reject = 0;
+    if (ch.length_px < params_.wire_min_length_px || ch.num_points < 2) {
+      ch.wire_reject = 1;
+      continue;
+    }
     // Mean absolute curvature: turning of the normal over short windows / arc length.
     float turn = 0.f, arc = 0.f;
     const int first = ch.first, np = ch.num_points;
@@ -1028,13 +1032,19 @@ void EdgeDetector::labelWires(EdgeMap& out) {
         seg += (out.points[first + m + 1].pos_px - out.points[first + m].pos_px).norm();
       arc += seg;
     }
-    if (arc <= 0.f || turn / arc > params_.wire_max_curvature) continue;
+    if (arc <= 0.f || turn / arc > params_.wire_max_curvature) {
+      ch.wire_reject = 2;
+      continue;
+    }
     // Early exits: stop once the fraction is reached or can no longer be.
     const int needed = static_cast<int>(std::ceil(params_.wire_min_pair_fraction * np));
     int paired = 0;
     for (int k = 0; k < np && paired < needed && paired + (np - k) >= needed; ++k)
       paired += hasRidgePartner(out, first + k, cos_max, max_width);
-    if (paired < needed) continue;
+    if (paired < needed) {
+      ch.wire_reject = 3;
+      continue;
+    }
     ch.wire_candidate = true;
     ++stats_.wire_candidate_chains;
     stats_.wire_candidate_points += np;

@@ -389,8 +389,16 @@ struct WireStage::Impl {
   struct Polyline {
     std::vector<Eigen::Vector2f> px;
     std::vector<uint8_t> ok;
+    // Segments between consecutive valid points, in order: start, direction, squared length.
+    std::vector<Eigen::Vector2f> seg_a, seg_d;
+    std::vector<float> seg_l2;
     float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f;
     void add(const Eigen::Vector2f& q, bool valid) {
+      if (valid && !ok.empty() && ok.back()) {
+        seg_a.push_back(px.back());
+        seg_d.push_back(q - px.back());
+        seg_l2.push_back(seg_d.back().squaredNorm());
+      }
       px.push_back(q);
       ok.push_back(valid ? 1 : 0);
       if (!valid) return;
@@ -415,14 +423,24 @@ struct WireStage::Impl {
   }
 
   // Median image distance (px) of a fragment's points to a set of polylines; +inf if the
-  // directions disagree (< 70 % aligned within assoc_max_angle_deg).
-  double polylineGate(const std::vector<Polyline>& lines, const Fragment& f, double gate_px) const {
-    if (f.img_px.empty() || lines.empty()) return std::numeric_limits<double>::infinity();
+  // directions disagree (< 70 % aligned within assoc_max_angle_deg), and +inf as soon as the
+  // median is certain to exceed reject_above_px (the callers only use smaller values: the
+  // early exits change no decision).
+  double polylineGate(const std::vector<Polyline>& lines, const Fragment& f, double gate_px,
+                      double reject_above_px) const {
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    if (f.img_px.empty() || lines.empty()) return kInf;
     const float g = static_cast<float>(3.0 * gate_px);
+    const size_t n = f.img_px.size();
+    // medianOf takes element n/2 of the sorted distances: it exceeds the bound once
+    // n - n/2 of them do. Alignment fails once more than 30 % of the points are not aligned.
+    const size_t max_above = n - n / 2;
+    const double min_aligned = 0.7 * n;
+    size_t above = 0, not_aligned = 0;
     std::vector<double> dist;
-    int aligned = 0;
+    dist.reserve(n);
     const float cmin = static_cast<float>(cosDeg(params.assoc_max_angle_deg));
-    for (size_t k = 0; k < f.img_px.size(); ++k) {
+    for (size_t k = 0; k < n; ++k) {
       const Eigen::Vector2f& q = f.img_px[k];
       float best = 1e30f;
       Eigen::Vector2f best_dir(1.f, 0.f);
@@ -430,10 +448,10 @@ struct WireStage::Impl {
         if (q.x() < pl.xmin - g || q.x() > pl.xmax + g || q.y() < pl.ymin - g ||
             q.y() > pl.ymax + g)
           continue;
-        for (size_t i = 0; i + 1 < pl.px.size(); ++i) {
-          if (!pl.ok[i] || !pl.ok[i + 1]) continue;
-          const Eigen::Vector2f a = pl.px[i], d = pl.px[i + 1] - pl.px[i];
-          const float l2 = d.squaredNorm();
+        for (size_t i = 0; i < pl.seg_l2.size(); ++i) {
+          const Eigen::Vector2f& a = pl.seg_a[i];
+          const Eigen::Vector2f& d = pl.seg_d[i];
+          const float l2 = pl.seg_l2[i];
           const float u = l2 > 0.f ? std::min(1.f, std::max(0.f, (q - a).dot(d) / l2)) : 0.f;
           const float dd = (a + u * d - q).squaredNorm();
           if (dd < best) {
@@ -442,10 +460,12 @@ struct WireStage::Impl {
           }
         }
       }
-      dist.push_back(best < 1e29f ? std::sqrt(best) : 1e9);
-      if (best < 1e29f && std::abs(best_dir.dot(f.img_tan[k])) >= cmin) ++aligned;
+      const double dk = best < 1e29f ? std::sqrt(best) : 1e9;
+      dist.push_back(dk);
+      if (!(best < 1e29f && std::abs(best_dir.dot(f.img_tan[k])) >= cmin)) ++not_aligned;
+      if (dk > reject_above_px) ++above;
+      if (above >= max_above || static_cast<double>(n - not_aligned) < min_aligned) return kInf;
     }
-    if (aligned < 0.7 * f.img_px.size()) return std::numeric_limits<double>::infinity();
     return medianOf(dist);
   }
 
@@ -459,10 +479,10 @@ struct WireStage::Impl {
     projectInto(pts, false, &(*out)[0]);
   }
 
-  double imageGate(const Track& t, const Fragment& f) const {
+  double imageGate(const Track& t, const Fragment& f, double reject_above_px) const {
     std::vector<Polyline> pl;
     trackPolyline(t, &pl);
-    return polylineGate(pl, f, params.track_gate_px);
+    return polylineGate(pl, f, params.track_gate_px, reject_above_px);
   }
 
   // Background edges across the chain: a wire has what lies around it in the image far
@@ -815,7 +835,7 @@ struct WireStage::Impl {
         double best_px = p.track_gate_px;
         for (size_t k = 0; k < n_before; ++k) {
           if (!depthCompatible(tracks[k], f)) continue;
-          const double g = imageGate(tracks[k], f);
+          const double g = imageGate(tracks[k], f, best_px);
           if (g <= best_px) {
             best_px = g;
             best = static_cast<int>(k);
@@ -848,7 +868,7 @@ struct WireStage::Impl {
       int best = -1;
       double best_px = p.track_gate_px;
       for (size_t k = 0; k < tracks.size(); ++k) {
-        const double g = polylineGate(proj[k], loose[i], p.track_gate_px);
+        const double g = polylineGate(proj[k], loose[i], p.track_gate_px, best_px);
         if (g <= best_px) {
           best_px = g;
           best = static_cast<int>(k);
@@ -906,7 +926,7 @@ struct WireStage::Impl {
       for (size_t k = 0; k < tentatives.size(); ++k) {
         const double gate =
             p.track_gate_px + kTentativeGateGrowthPxps * (stamp - tentatives[k].last_stamp);
-        const double g = polylineGate(pred[k], loose[i], gate);
+        const double g = polylineGate(pred[k], loose[i], gate, std::min(best_px, gate));
         if (g <= std::min(best_px, gate)) {
           best_px = g;
           best = static_cast<int>(k);
@@ -977,7 +997,8 @@ struct WireStage::Impl {
           break;
         }
         for (const Fragment* f : t.frame_chains)
-          if (imageGate(tracks[j], *f) <= p.track_gate_px) same = static_cast<int>(j);
+          if (imageGate(tracks[j], *f, p.track_gate_px) <= p.track_gate_px)
+            same = static_cast<int>(j);
       }
       Track* tr;
       if (same >= 0) {
@@ -1222,11 +1243,11 @@ struct WireStage::Impl {
       if (ch.wire_candidate || ch.num_points < 25 || ch.first < 0) continue;
       const EdgePoint& a = edges->points[ch.first];
       const EdgePoint& b = edges->points[ch.first + ch.num_points - 1];
-      std::fprintf(dump, "N %d %d %.1f %.1f %.1f %.1f %.1f %.1f\n", ch.id, ch.num_points,
+      std::fprintf(dump, "N %d %d %.1f %.1f %.1f %.1f %.1f %.1f %d\n", ch.id, ch.num_points,
                    a.pos_undist_px.x(), a.pos_undist_px.y(),
                    edges->points[ch.first + ch.num_points / 2].pos_undist_px.x(),
                    edges->points[ch.first + ch.num_points / 2].pos_undist_px.y(),
-                   b.pos_undist_px.x(), b.pos_undist_px.y());
+                   b.pos_undist_px.x(), b.pos_undist_px.y(), ch.wire_reject);
     }
     for (const Track& t : tracks) {
       const Eigen::Vector3d mid = t.curve.pointOdom(0.5 * (t.curve.s_min + t.curve.s_max));

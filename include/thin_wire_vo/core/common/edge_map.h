@@ -38,6 +38,9 @@ struct EdgeChain {
   float length_px = 0.f;  // arc length, px
   bool closed = false;    // loop
   bool wire_candidate = false;
+  // Why the 2D wire label rejected it (debug dump and statistics): 0 candidate or not
+  // examined, 1 too short, 2 too curved, 3 too few ridge partners (not thin).
+  std::uint8_t wire_reject = 0;
 };
 
 struct EdgeMap {
