@@ -27,6 +27,9 @@ edges:
   wire_max_curvature: 0.05  # 1/px, max mean absolute curvature of a wire candidate
   wire_max_ridge_width_px: 10  # px, max width of a wire ridge (distance to the opposite-polarity edge)
   wire_min_pair_fraction: 0.6  # fraction of a candidate's points that must have an opposite-polarity partner
+  wire_join_gap_px: 12  # px, chains continuing each other end to end across a gap up to this are tested as one wire candidate (a wire broken by crossing edges or faint stretches; 0 = off)
+  wire_join_max_angle_deg: 20  # deg, max direction change between joined chains (and of the gap against them)
+  wire_join_max_offset_px: 2  # px, max offset of the next chain's end from the line of the previous chain's end
 tracking:
   max_points: 1200  # points used by tracking at the finest level (budget, best-constrained first)
   coarse_max_points: 500  # points used by tracking at the coarse pyramid levels
@@ -236,6 +239,7 @@ wires:
   min_alert_epipolar_angle_deg: 20  # deg, a wire whose edges in the image run closer than this (median) to the epipolar lines of walking (the rays from the focus of expansion) does not start an alert: there the parallax of walking does not measure depth, whatever its fitted 3D curve says (a facade line or a kerb towards the vanishing point; also a wire at the camera's own height)
   max_alert_rel_sigma: 0.5  # relative depth sigma of the map fit above which a wire track not yet triangulated from several views does not start an alert: its depth, hence its distance, height and even whether it crosses the path, is not measured yet (0 = no limit)
   max_alert_start_ttc_s: 5  # s, while walking an alert starts only once the time to contact is below this (0 = no limit; standing still, max_alert_distance_m alone applies): far crossings have the least certain depths, and a warning far earlier than needed is a false alarm when wrong
+  alert_contact_in_view: true  # an alert starts only if its contact point projects into the current image: a crossing the camera does not see is an extrapolation of the 3D curve, not a measurement
   untriangulated_alert_min_distance_m: 0  # m, an alert about a wire whose 3D curve has not yet been triangulated from the rays of several views (the parallax of walking) is told only while its crossing is at least this far; nearer, one frame's map depths are too often a line on a wall or the ground behind, or a wire placed too far and told after the user passed it (0 = always told; a trade: fewer false alerts, later or lost true ones)
   passed_margin_m: 0.1  # m, a crossing this far behind the camera counts as passed
   min_start_distance_m: 0.3  # m, a new alert does not start for a wire closer than this along the walking direction (a passed wire seen again overhead; a running alert continues to contact)
@@ -243,6 +247,7 @@ wires:
   alert_window: 5  # frames of the alert start window
   alert_hold_s: 0.4  # s, an alert outlives a loss of hazard geometry this long (no flicker)
   contact_hold_s: 0.1  # s, an alert telling 0 m (the user at the wire) ends after this long: the wire is then above the field of view and no longer measured, and telling 0 m on is no help
+  alert_unseen_hold_s: 1  # s, an alert whose wire is in the field of view but not observed ends after this long (0 = only the track timeout ends it): out of view (near contact) it holds to contact
   min_alert_confidence: 0.2  # 0..1, minimal evidence confidence of an alert (recent hits x depth sigma x isolation; the scale confidence only multiplies the reported confidence)
   min_alert_length_m: 0.8  # m, fitted 3D extent a wire track needs before it may start an alert (a wire crossing the path spans the corridor; short fragments are clutter)
   max_ground_disagreement_m: 0.3  # m, a ground estimate farther than this from camera z - camera_height_m is not trusted (scale or ground-plane error); heights then come from the configured camera height

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -1001,54 +1000,188 @@ bool EdgeDetector::hasRidgePartner(const EdgeMap& m, int i, float cos_max, float
   return false;
 }
 
-// 2D wire-candidate label: a chain that is long, smooth and thin. Thin = most of its
-// points have an opposite-polarity partner (gradient within link_max_angle_deg of
-// anti-parallel) within wire_max_ridge_width_px along the gradient line — the other side
-// of a dark-on-light or light-on-dark ridge.
+// Joins of wire-candidate chains: a thin wire's edge breaks where background edges cross
+// it or its contrast fades, leaving collinear pieces too short for the label. Two chain
+// ends join when each is the other's best (nearest) compatible end: within the gap ahead
+// of the end along its outward direction, at most the offset off that line, the other
+// chain continuing in the same direction with the same gradient polarity. Fills join_root_
+// (union-find over chains).
+void EdgeDetector::joinWireChains(const EdgeMap& out) {
+  const int nc = static_cast<int>(out.chains.size());
+  join_root_.resize(nc);
+  for (int c = 0; c < nc; ++c) join_root_[c] = c;
+  const float gap = static_cast<float>(params_.wire_join_gap_px);
+  if (!(gap > 0.f) || nc < 2) return;
+  const float cos_turn =
+      static_cast<float>(std::cos(params_.wire_join_max_angle_deg * M_PI / 180.0));
+  constexpr float kAcross = 0.5f;  // |gradient . line normal| / |gradient| (within 60 deg)
+  const float max_off = static_cast<float>(params_.wire_join_max_offset_px);
+  // An end's direction: over kDirSpan points, skipping the kEndSkip outermost (where a
+  // fading edge may curl).
+  constexpr int kDirSpan = 8, kEndSkip = 2;
+  ends_.clear();
+  for (int c = 0; c < nc; ++c) {
+    const EdgeChain& ch = out.chains[c];
+    if (ch.closed || ch.num_points < 3 || ch.first < 0) continue;
+    const int skip = std::min(kEndSkip, (ch.num_points - 1) / 2);
+    const int span = std::min(kDirSpan, ch.num_points - 1 - skip);
+    for (int side = 0; side < 2; ++side) {
+      const int e = side == 0 ? ch.first : ch.first + ch.num_points - 1;
+      const int o = side == 0 ? e + skip : e - skip;
+      const int in = side == 0 ? o + span : o - span;
+      const Eigen::Vector2f d = out.points[o].pos_px - out.points[in].pos_px;
+      const float dn = d.norm();
+      if (!(dn > 0.f)) continue;
+      ends_.push_back({out.points[e].pos_px, d / dn, out.points[o].grad, c});
+    }
+  }
+  // Grid of ends (cells of the gap size): candidates of an end lie in its 3x3 cells.
+  const int cw = std::max(1, static_cast<int>(std::ceil(out.width / gap))) + 1;
+  const int chh = std::max(1, static_cast<int>(std::ceil(out.height / gap))) + 1;
+  auto cell = [&](const Eigen::Vector2f& q) {
+    const int cx = std::min(cw - 1, std::max(0, static_cast<int>(q.x() / gap)));
+    const int cy = std::min(chh - 1, std::max(0, static_cast<int>(q.y() / gap)));
+    return cy * cw + cx;
+  };
+  const int ne = static_cast<int>(ends_.size());
+  std::vector<int>& cell_start = join_cells_;
+  std::vector<int>& order = join_order_;
+  std::vector<int>& fill = join_fill_;
+  cell_start.assign(static_cast<size_t>(cw) * chh + 1, 0);
+  order.resize(ne);
+  for (const ChainEnd& e : ends_) ++cell_start[cell(e.pos) + 1];
+  for (size_t k = 1; k < cell_start.size(); ++k) cell_start[k] += cell_start[k - 1];
+  fill.assign(cell_start.begin(), cell_start.end() - 1);
+  for (int i = 0; i < ne; ++i) order[fill[cell(ends_[i].pos)]++] = i;
+  end_best_.assign(ne, -1);
+  for (int i = 0; i < ne; ++i) {
+    const ChainEnd& a = ends_[i];
+    const int cx = std::min(cw - 1, std::max(0, static_cast<int>(a.pos.x() / gap)));
+    const int cy = std::min(chh - 1, std::max(0, static_cast<int>(a.pos.y() / gap)));
+    float best = gap;
+    for (int y = std::max(0, cy - 1); y <= std::min(chh - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(cw - 1, cx + 1); ++x) {
+        const int c = y * cw + x;
+        for (int k = cell_start[c]; k < cell_start[c + 1]; ++k) {
+          const int j = order[k];
+          const ChainEnd& b = ends_[j];
+          if (b.chain == a.chain) continue;
+          const Eigen::Vector2f v = b.pos - a.pos;
+          const float dist = v.norm();
+          if (dist > best) continue;
+          const float along = v.dot(a.out_dir);
+          const float off = std::abs(v.x() * a.out_dir.y() - v.y() * a.out_dir.x());
+          // b continues a: it lies ahead, near a's line, and runs on the same way (its
+          // outward direction points back at a); one side of the same ridge (polarity).
+          if (along <= 0.f || off > max_off || -b.out_dir.dot(a.out_dir) < cos_turn) continue;
+          if (dist > 1.f && along < cos_turn * dist) continue;
+          // Polarity: both gradients across the line, on the same side.
+          const Eigen::Vector2f nrm(-a.out_dir.y(), a.out_dir.x());
+          const float ga = a.grad.dot(nrm), gb = b.grad.dot(nrm);
+          if (ga * gb <= 0.f || std::abs(ga) < kAcross * a.grad.norm() ||
+              std::abs(gb) < kAcross * b.grad.norm())
+            continue;
+          best = dist;
+          end_best_[i] = j;
+        }
+      }
+    }
+  }
+  auto root = [&](int c) {
+    while (join_root_[c] != c) c = join_root_[c] = join_root_[join_root_[c]];
+    return c;
+  };
+  for (int i = 0; i < ne; ++i) {
+    const int j = end_best_[i];
+    if (j < 0 || end_best_[j] != i || j < i) continue;  // mutual best, once per pair
+    const int ra = root(ends_[i].chain), rb = root(ends_[j].chain);
+    if (ra != rb) join_root_[std::max(ra, rb)] = std::min(ra, rb);
+  }
+  for (int c = 0; c < nc; ++c) join_root_[c] = root(c);
+}
+
+// 2D wire-candidate label: a chain (or a group of joined chains, joinWireChains) that is
+// long, smooth and thin. Thin = most of its points have an opposite-polarity partner
+// (gradient within link_max_angle_deg of anti-parallel) within wire_max_ridge_width_px
+// along the gradient line — the other side of a dark-on-light or light-on-dark ridge.
 void EdgeDetector::labelWires(EdgeMap& out) {
   stats_.wire_candidate_chains = 0;
   stats_.wire_candidate_points = 0;
   const float cos_max = static_cast<float>(std::cos(params_.link_max_angle_deg * M_PI / 180.0));
   const float max_width = static_cast<float>(params_.wire_max_ridge_width_px);
   constexpr int kCurvWindow = 4;  // points; curvature from normal turning over this span
-  for (EdgeChain& ch : out.chains) {
-    ch.wire_reject = 0;
-    if (ch.length_px < params_.wire_min_length_px || ch.num_points < 2) {
-      ch.wire_reject = 1;
-      continue;
+  const int nc = static_cast<int>(out.chains.size());
+  joinWireChains(out);
+  // Members of each group, root first (chains in id order).
+  std::vector<int>& next = group_next_;
+  std::vector<int>& last = group_last_;
+  next.assign(nc, -1);
+  last.assign(nc, -1);
+  for (int c = 0; c < nc; ++c) {
+    const int r = join_root_[c];
+    out.chains[c].wire_group = -1;
+    if (r == c) {
+      last[c] = c;
+    } else {
+      next[last[r]] = c;
+      last[r] = c;
     }
-    // Mean absolute curvature: turning of the normal over short windows / arc length.
-    float turn = 0.f, arc = 0.f;
-    const int first = ch.first, np = ch.num_points;
-    float ta = 0.f;  // direction at the window start (the previous window's end)
-    if (kCurvWindow < np) ta = std::atan2(out.points[first].grad.y(), out.points[first].grad.x());
-    for (int k = 0; k + kCurvWindow < np; k += kCurvWindow) {
-      const EdgePoint& b = out.points[first + k + kCurvWindow];
-      const float tb = std::atan2(b.grad.y(), b.grad.x());
-      turn += std::abs(wrapPi(tb - ta));
-      ta = tb;
-      float seg = 0.f;
-      for (int m = k; m < k + kCurvWindow; ++m)
-        seg += (out.points[first + m + 1].pos_px - out.points[first + m].pos_px).norm();
-      arc += seg;
+  }
+  for (int r = 0; r < nc; ++r) {
+    if (join_root_[r] != r) continue;
+    const bool joined = next[r] >= 0;
+    float length = 0.f, turn = 0.f, arc = 0.f;
+    int np_total = 0;
+    bool two_points = false;
+    for (int c = r; c >= 0; c = next[c]) {
+      EdgeChain& ch = out.chains[c];
+      ch.wire_reject = 0;
+      if (joined) ch.wire_group = r;
+      length += ch.length_px;
+      np_total += ch.num_points;
+      two_points |= ch.num_points >= 2;
+      // Mean absolute curvature: turning of the normal over short windows / arc length.
+      const int first = ch.first, np = ch.num_points;
+      float ta = 0.f;  // direction at the window start (the previous window's end)
+      if (kCurvWindow < np) ta = std::atan2(out.points[first].grad.y(), out.points[first].grad.x());
+      for (int k = 0; k + kCurvWindow < np; k += kCurvWindow) {
+        const EdgePoint& b = out.points[first + k + kCurvWindow];
+        const float tb = std::atan2(b.grad.y(), b.grad.x());
+        turn += std::abs(wrapPi(tb - ta));
+        ta = tb;
+        float seg = 0.f;
+        for (int m = k; m < k + kCurvWindow; ++m)
+          seg += (out.points[first + m + 1].pos_px - out.points[first + m].pos_px).norm();
+        arc += seg;
+      }
     }
-    if (arc <= 0.f || turn / arc > params_.wire_max_curvature) {
-      ch.wire_reject = 2;
-      continue;
+    uint8_t reject = 0;
+    if (length < params_.wire_min_length_px || !two_points) {
+      reject = 1;
+    } else if (arc <= 0.f || turn / arc > params_.wire_max_curvature) {
+      reject = 2;
+    } else {
+      // Early exits: stop once the fraction is reached or can no longer be.
+      const int needed = static_cast<int>(std::ceil(params_.wire_min_pair_fraction * np_total));
+      int paired = 0, left = np_total;
+      for (int c = r; c >= 0 && paired < needed && paired + left >= needed; c = next[c]) {
+        const EdgeChain& ch = out.chains[c];
+        for (int k = 0; k < ch.num_points && paired < needed && paired + left >= needed; ++k) {
+          paired += hasRidgePartner(out, ch.first + k, cos_max, max_width);
+          --left;
+        }
+      }
+      if (paired < needed) reject = 3;
     }
-    // Early exits: stop once the fraction is reached or can no longer be.
-    const int needed = static_cast<int>(std::ceil(params_.wire_min_pair_fraction * np));
-    int paired = 0;
-    for (int k = 0; k < np && paired < needed && paired + (np - k) >= needed; ++k)
-      paired += hasRidgePartner(out, first + k, cos_max, max_width);
-    if (paired < needed) {
-      ch.wire_reject = 3;
-      continue;
+    for (int c = r; c >= 0; c = next[c]) {
+      EdgeChain& ch = out.chains[c];
+      ch.wire_reject = reject;
+      if (reject) continue;
+      ch.wire_candidate = true;
+      ++stats_.wire_candidate_chains;
+      stats_.wire_candidate_points += ch.num_points;
+      for (int k = 0; k < ch.num_points; ++k) out.points[ch.first + k].label = kLabelWireCandidate;
     }
-    ch.wire_candidate = true;
-    ++stats_.wire_candidate_chains;
-    stats_.wire_candidate_points += np;
-    for (int k = 0; k < np; ++k) out.points[first + k].label = kLabelWireCandidate;
   }
 }
 

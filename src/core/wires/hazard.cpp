@@ -65,12 +65,13 @@ HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, do
   g.in_corridor = true;
 
   struct S {
-    double a, b, h;
+    double s, a, b, h;
     bool band, ahead;
   };
   auto eval = [&](double s) {
     const Eigen::Vector3d d = curve.pointOdom(s) - wf.origin_odom;
     S r;
+    r.s = s;
     r.a = d.dot(wf.forward_odom);
     r.b = d.dot(wf.left_odom);
     r.h = d.z() + wf.origin_odom.z() - ground_z_m;
@@ -123,12 +124,22 @@ HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, do
   const S& cl = samples[best_close];
   g.hazard = true;
   g.distance_m = std::max(0.0, c.a);
+  g.contact_odom = curve.pointOdom(c.s);
   g.height_m = c.h;
   g.level = c.h >= p.head_min_height_m ? kLevelHead : kLevelTorso;
   g.bearing_rad = std::atan2(cl.b, std::max(cl.a, 1e-3));
   g.time_to_contact_s =
       wf.speed_mps > 0.0 ? g.distance_m / wf.speed_mps : std::numeric_limits<double>::infinity();
   return g;
+}
+
+bool pointInView(const Eigen::Vector3d& p_odom, const Eigen::Isometry3d& T_odom_cam,
+                 const CameraModel& cam, double min_depth_m) {
+  if (!p_odom.allFinite()) return false;
+  const Eigen::Vector3d pc = T_odom_cam.inverse() * p_odom;
+  Eigen::Vector2d px;
+  return pc.z() > min_depth_m && cam.project(pc, &px) && px.x() >= 0.0 && px.y() >= 0.0 &&
+         px.x() <= cam.width && px.y() <= cam.height;
 }
 
 int AlertStateMachine::recentHits(int window) const {

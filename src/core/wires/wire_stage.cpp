@@ -55,6 +55,7 @@ struct Fragment {
   int behind = 0, same = 0;    // isolation evidence (background edges behind / on the same surface)
   bool has_depth = false;      // false: a chain seen in the image only (no usable depth fit)
   bool ground = false;         // its depth fit puts it entirely near the ground (kerb, rail, paint)
+  bool joined = false;         // made of several chains joined end to end by the 2D label
   RayBundle rays;              // its view: camera centre + rays (triangulation)
   std::vector<Eigen::Vector2f> img_px, img_tan;  // subsampled ideal-image points + unit tangents
 };
@@ -149,6 +150,7 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   nonneg("corridor_margin_m", p.corridor_margin_m);
   nonneg("height_margin_m", p.height_margin_m);
   nonneg("alert_hold_s", p.alert_hold_s);
+  nonneg("alert_unseen_hold_s", p.alert_unseen_hold_s);
   nonneg("contact_hold_s", p.contact_hold_s);
   nonneg("untriangulated_alert_min_distance_m", p.untriangulated_alert_min_distance_m);
   nonneg("isolation_exclude_px", p.isolation_exclude_px);
@@ -580,11 +582,17 @@ struct WireStage::Impl {
       bool c = e.label == kLabelWireCandidate;
       if (!c && e.chain < static_cast<int>(m.chains.size())) c = m.chains[e.chain].wire_candidate;
       if (!c) continue;
-      if (e.chain >= static_cast<int>(chain_slot.size())) chain_slot.resize(e.chain + 1, -1);
-      int& slot = chain_slot[e.chain];
+      // Chains joined end to end by the 2D label (one wire broken in the image) make one
+      // fragment.
+      const bool joined =
+          e.chain < static_cast<int>(m.chains.size()) && m.chains[e.chain].wire_group >= 0;
+      const int key = joined ? m.chains[e.chain].wire_group : e.chain;
+      if (key >= static_cast<int>(chain_slot.size())) chain_slot.resize(key + 1, -1);
+      int& slot = chain_slot[key];
       if (slot < 0) {
         slot = static_cast<int>(chains.size());
         chains.emplace_back();
+        chains.back().joined = joined;
         if (e.chain < static_cast<int>(m.chains.size())) {
           const size_t np = static_cast<size_t>(std::max(0, m.chains[e.chain].num_points));
           chains.back().points.reserve(np);
@@ -603,6 +611,21 @@ struct WireStage::Impl {
         f.samples.push_back(s);
         f.sample_points.push_back(i);
       }
+    }
+    // A joined fragment's points come chain by chain in id order: order them along the wire
+    // (the image axis it extends most along), as a single chain's are, for its image ends.
+    for (Fragment& f : chains) {
+      if (!f.joined || f.points.size() < 2) continue;
+      float x0 = 1e30f, x1 = -1e30f, y0 = 1e30f, y1 = -1e30f;
+      for (int pid : f.points) {
+        const Eigen::Vector2f& q = m.points[pid].pos_undist_px;
+        x0 = std::min(x0, q.x()), x1 = std::max(x1, q.x());
+        y0 = std::min(y0, q.y()), y1 = std::max(y1, q.y());
+      }
+      const int ax = x1 - x0 >= y1 - y0 ? 0 : 1;
+      std::stable_sort(f.points.begin(), f.points.end(), [&](int a, int b) {
+        return m.points[a].pos_undist_px[ax] < m.points[b].pos_undist_px[ax];
+      });
     }
     stats->candidate_chains = static_cast<int>(chains.size());
     dbg.clear();
@@ -1369,11 +1392,21 @@ struct WireStage::Impl {
         const bool parallax = t.epipolar_sin >= sinDeg(p.min_alert_epipolar_angle_deg);
         const bool depth_known =
             t.triangulated || p.max_alert_rel_sigma <= 0.0 || t.rel_sigma <= p.max_alert_rel_sigma;
-        const bool alertable =
-            t.confirmed && long_enough && crossing && background_ok && parallax && depth_known;
+        const bool contact_seen =
+            !t.geo.hazard || !p.alert_contact_in_view ||
+            pointInView(t.geo.contact_odom, in->T_odom_cam, *cam, p.min_depth_m);
+        const bool alertable = t.confirmed && long_enough && crossing && background_ok &&
+                               parallax && depth_known && contact_seen;
         const bool active_before = t.alert.active();
-        const bool on =
+        bool on =
             t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p);
+        // In view but unseen this long (lifecycle() keeps last_out_of_view): the geometry
+        // told is no longer measured. End, and ask for fresh evidence.
+        if (on && p.alert_unseen_hold_s > 0.0 &&
+            stamp - std::max(t.last_seen, t.last_out_of_view) > p.alert_unseen_hold_s) {
+          t.alert.clear();
+          on = false;
+        }
         // Debug dump only: the start conditions a hazardous, not alerted track failed.
         t.alert_block = 0;
         if (dump && t.geo.hazard && !on && !active_before) {
@@ -1383,6 +1416,7 @@ struct WireStage::Impl {
           t.alert_block |= background_ok ? 0 : 8;
           t.alert_block |= parallax ? 0 : 128;
           t.alert_block |= depth_known ? 0 : 256;
+          t.alert_block |= contact_seen ? 0 : 1024;
           t.alert_block |= static_cast<int>(t.alert.startBlocks(t.geo, evidence, p));
         }
         // Optionally (untriangulated_alert_min_distance_m > 0), near the user an alert is told

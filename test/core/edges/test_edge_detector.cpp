@@ -319,6 +319,61 @@ TEST(EdgeDetector, SubpixelRidgeLabelledAsWireCandidate) {
   }
 }
 
+// A wire broken into pieces shorter than wire_min_length_px (background edges crossing it,
+// faint stretches): the pieces continue each other across the gaps and are labelled as one
+// candidate (one group). The same pieces, each shifted sideways by more than the join
+// offset (a staircase of short lines: texture, not a wire), stay unlabelled.
+TEST(EdgeDetector, BrokenWireJoinedIntoOneCandidate) {
+  const int w = 240, h = 180;
+  const double a = 85 * kPi / 180.0;        // normal 85 deg: a near-horizontal line
+  constexpr double kOn = 28.0, kGap = 5.0;  // px along x (chain ends ~10 px apart)
+  auto image = [&](double step_px) {
+    // Each piece fades in and out over 3 px (a wire's contrast fading against its
+    // background), nothing in the gaps.
+    cv::Mat img(h, w, CV_64F, cv::Scalar(170));
+    for (int piece = 0; piece * (kOn + kGap) < w; ++piece) {
+      const double x0 = piece * (kOn + kGap), x1 = x0 + kOn;
+      const double d = std::sin(a) * (80 + step_px * piece) + std::cos(a) * 120;
+      const cv::Mat line = thinLine(w, h, a, d, 0.8, 170, 70);
+      for (int y = 0; y < h; ++y)
+        for (int x = static_cast<int>(x0); x < std::min<double>(x1, w); ++x) {
+          const double fade = std::min({1.0, (x - x0 + 0.5) / 3.0, (x1 - x - 0.5) / 3.0});
+          img.at<double>(y, x) = 170 + fade * (line.at<double>(y, x) - 170);
+        }
+    }
+    return toGray8(img, 2.0);
+  };
+  auto run = [&](double step_px, const EdgeParams& p, int* cand_chains, int* groups) {
+    EdgeDetector det(p);
+    const EdgeMap m = detectSettled(det, image(step_px));
+    checkInvariants(m);
+    std::set<int> g;
+    *cand_chains = 0;
+    int line_chains = 0;
+    for (const EdgeChain& c : m.chains) {
+      if (c.num_points < 10) continue;
+      ++line_chains;
+      EXPECT_LT(c.length_px, p.wire_min_length_px) << "the pieces are short";
+      if (!c.wire_candidate) continue;
+      ++*cand_chains;
+      g.insert(c.wire_group);
+    }
+    EXPECT_GE(line_chains, 10);  // both edges of ~6 pieces
+    *groups = static_cast<int>(g.size());
+  };
+  int cand = 0, groups = 0;
+  EdgeParams p;
+  ASSERT_GE(p.wire_join_gap_px, kGap + 2.0);
+  run(0.0, p, &cand, &groups);
+  EXPECT_GE(cand, 10) << "the pieces of both edges are candidates";
+  EXPECT_LE(groups, 2) << "one group per edge of the ridge";
+  run(5.0, p, &cand, &groups);  // staircase: 5 px sideways per piece
+  EXPECT_EQ(cand, 0);
+  p.wire_join_gap_px = 0.0;  // without joins the pieces are too short
+  run(0.0, p, &cand, &groups);
+  EXPECT_EQ(cand, 0);
+}
+
 TEST(EdgeDetector, BlackAndSaturatedFramesGiveNoPoints) {
   EdgeDetector det;
   EdgeMap m;

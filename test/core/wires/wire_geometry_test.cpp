@@ -160,7 +160,11 @@ TEST(HazardGeometry, HeightBands) {
     EXPECT_NEAR(g.distance_m, 4.0, 1e-9);
     EXPECT_NEAR(g.height_m, c.z, 1e-9);
     EXPECT_NEAR(g.bearing_rad, 0.0, 1e-9);
+    // The contact point: on the walking line (y = 0), at the crossing.
+    EXPECT_TRUE(g.contact_odom.isApprox(Eigen::Vector3d(4.0, 0.0, c.z), 1e-9))
+        << g.contact_odom.transpose();
   }
+  EXPECT_FALSE(evaluateHazard(crossingWire(4.0, 2.5), wf, 0.0, p).contact_odom.allFinite());
   // Height is measured above the given ground, not above odom z = 0.
   EXPECT_FALSE(evaluateHazard(crossingWire(4.0, 1.6), walkAlongX(0, 2.3, 1.4), 1.0, p).hazard);
   EXPECT_EQ(evaluateHazard(crossingWire(4.0, 2.8), walkAlongX(0, 2.3, 1.4), 1.0, p).level,
@@ -251,6 +255,20 @@ TEST(HazardGeometry, TimeToContactAndPassing) {
   g = evaluateHazard(c, walkAlongX(5.0 + p.passed_margin_m + 0.05, 1.3, 1.4), 0.0, p);
   EXPECT_FALSE(g.hazard);
   EXPECT_TRUE(g.passed);
+}
+
+// pointInView (the alert_contact_in_view start gate): a head-height contact point ahead of
+// the camera is in view at 4 m; at 0.2 m (an extrapolated crossing at the user's feet) it is
+// far above the image; behind the camera it is not in view.
+TEST(HazardGeometry, ContactPointInView) {
+  const Eigen::Isometry3d T_odom_cam = cameraPose({0, 0, 1.3});
+  const CameraModel cam = testing_scene::testCamera();
+  EXPECT_TRUE(pointInView({4.0, 0.0, 1.9}, T_odom_cam, cam, 0.3));
+  EXPECT_TRUE(pointInView({4.0, 0.5, 1.0}, T_odom_cam, cam, 0.3));
+  EXPECT_FALSE(pointInView({0.2, 0.0, 1.9}, T_odom_cam, cam, 0.3));
+  EXPECT_FALSE(pointInView({-2.0, 0.0, 1.3}, T_odom_cam, cam, 0.3));
+  EXPECT_FALSE(pointInView({4.0, 30.0, 1.3}, T_odom_cam, cam, 0.3));  // far to the side
+  EXPECT_FALSE(pointInView(Eigen::Vector3d::Constant(std::nan("")), T_odom_cam, cam, 0.3));
 }
 
 TEST(AlertStateMachine, PersistenceHoldAndPassing) {

@@ -685,6 +685,37 @@ TEST(WireStage, StampGoingBackwardsStartsFreshTracks) {
   EXPECT_EQ(out.stats.tracks, 1);
 }
 
+// alert_unseen_hold_s: a wire that stops being seen while it is still well inside the field
+// of view (here it vanishes from the scene 5 m ahead) is no longer measured, and its alert
+// ends after the hold; without the hold only the track's 3 s timeout would end it.
+TEST(WireStage, AlertOfAWireNoLongerSeenInViewEnds) {
+  constexpr int kVanish = 20;  // frame; the wire is then ~5.1 m ahead
+  auto scene_at = [&](int k, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    if (k < kVanish) {
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(headWire(6.0), true, true);
+    }
+    return s;
+  };
+  auto alerts_in = [&](const WireParams& p, int from, int to) {
+    const auto log = walk(to, scene_at, WalkOptions(), p);
+    int n = 0;
+    for (int k = from; k < to; ++k) n += log[k].out.alerts.empty() ? 0 : 1;
+    return n;
+  };
+  WireParams p;
+  ASSERT_NEAR(p.alert_unseen_hold_s, 1.0, 0.5);
+  EXPECT_GT(alerts_in(p, kVanish - 5, kVanish), 3);  // told while seen
+  // Held over the first frames without it (no flicker on a dropout)...
+  EXPECT_EQ(alerts_in(p, kVanish, kVanish + 10), 10);
+  // ... and ended once unseen longer than the hold (1 s = 30 frames).
+  EXPECT_EQ(alerts_in(p, kVanish + 40, kVanish + 60), 0);
+  p.alert_unseen_hold_s = 0.0;  // the hold, not the track timeout, ended it
+  EXPECT_EQ(alerts_in(p, kVanish + 40, kVanish + 60), 20);
+}
+
 }  // namespace
 }  // namespace twv
 

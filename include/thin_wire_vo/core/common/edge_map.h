@@ -41,6 +41,9 @@ struct EdgeChain {
   // Why the 2D wire label rejected it (debug dump and statistics): 0 candidate or not
   // examined, 1 too short, 2 too curved, 3 too few ridge partners (not thin).
   std::uint8_t wire_reject = 0;
+  // Chains continuing each other end to end across a small gap (one wire broken by crossing
+  // edges or faint stretches) are labelled as one: the id of the group's root chain, -1 alone.
+  int wire_group = -1;
 };
 
 struct EdgeMap {

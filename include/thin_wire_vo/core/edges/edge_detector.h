@@ -48,6 +48,12 @@ struct EdgeParams {
   double wire_max_curvature = 0.05;       // 1/px, max mean absolute curvature
   double wire_max_ridge_width_px = 10.0;  // px, max distance to the opposite-polarity partner edge
   double wire_min_pair_fraction = 0.6;    // fraction of chain points that need a partner
+  // Chains continuing each other across a gap of at most this (px; 0 = off) are labelled as
+  // one wire candidate: direction change at most wire_join_max_angle_deg, the next chain's
+  // end at most wire_join_max_offset_px off the line, same gradient polarity.
+  double wire_join_gap_px = 12.0;
+  double wire_join_max_angle_deg = 20.0;
+  double wire_join_max_offset_px = 2.0;
 
   template <class V>
   void visit(V& v) {
@@ -79,6 +85,13 @@ struct EdgeParams {
       "px, max width of a wire ridge (distance to the opposite-polarity edge)");
     v("wire_min_pair_fraction", wire_min_pair_fraction,
       "fraction of a candidate's points that must have an opposite-polarity partner");
+    v("wire_join_gap_px", wire_join_gap_px,
+      "px, chains continuing each other end to end across a gap up to this are tested as one "
+      "wire candidate (a wire broken by crossing edges or faint stretches; 0 = off)");
+    v("wire_join_max_angle_deg", wire_join_max_angle_deg,
+      "deg, max direction change between joined chains (and of the gap against them)");
+    v("wire_join_max_offset_px", wire_join_max_offset_px,
+      "px, max offset of the next chain's end from the line of the previous chain's end");
   }
 };
 
@@ -131,6 +144,7 @@ class EdgeDetector {
   void link(int width);
   void buildChainsAndFilter(EdgeMap& out);
   void labelWires(EdgeMap& out);
+  void joinWireChains(const EdgeMap& out);  // fills join_root_
   bool hasRidgePartner(const EdgeMap& m, int i, float cos_max, float max_width) const;
 
   EdgeParams params_;
@@ -142,6 +156,15 @@ class EdgeDetector {
   edges_internal::FixedKernel k0_, k1_;
   edges_internal::DualBlur blur_;
   cv::Mat g0_, dog_;            // CV_16SC1, kBlurScale units per grey level
+  std::vector<int> join_root_;  // per chain: union-find parent of the wire-candidate joins
+  struct ChainEnd {
+    Eigen::Vector2f pos, out_dir, grad;  // end point, unit outward direction, its gradient
+    int chain;
+  };
+  std::vector<ChainEnd> ends_;
+  std::vector<int> end_best_;                             // per end: the end it joins best, -1 none
+  std::vector<int> join_cells_, join_order_, join_fill_;  // grid of ends (counting sort)
+  std::vector<int> group_next_, group_last_;              // members of each joined group
   std::vector<uint8_t> flags_;  // prefilter result of two rows (flag_stride_ bytes each)
   int flag_stride_ = 0;
   bool use_avx2_ = false, use_avx512_ = false;  // batched zero-crossing test: AVX2 / AVX-512

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "thin_wire_vo/core/common/camera.h"
 #include "thin_wire_vo/core/wires/wire_fit.h"
 #include "thin_wire_vo/core/wires/wire_params.h"
 
@@ -42,6 +43,9 @@ struct HazardGeometry {
   double bearing_rad = std::numeric_limits<double>::quiet_NaN();  // of the closest hazardous point
   double height_m = std::numeric_limits<double>::quiet_NaN();     // above ground at the crossing
   double time_to_contact_s = std::numeric_limits<double>::infinity();
+  // The contact point on the curve (odom, m), NaN unless hazard.
+  Eigen::Vector3d contact_odom =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   double min_height_m =
       std::numeric_limits<double>::quiet_NaN();  // lowest corridor point (or whole curve)
 };
@@ -52,6 +56,11 @@ struct HazardGeometry {
 // approaching).
 HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, double ground_z_m,
                               const WireParams& p);
+
+// Whether p_odom lies in front of the camera at T_odom_cam (depth > min_depth_m) and
+// projects inside its image.
+bool pointInView(const Eigen::Vector3d& p_odom, const Eigen::Isometry3d& T_odom_cam,
+                 const CameraModel& cam, double min_depth_m);
 
 // Alert persistence for one wire track.
 class AlertStateMachine {

@@ -98,6 +98,10 @@ struct WireParams {
   // walks), off / 6 / 5 / 4 s: false-alert events 51 / 42 / 38 / 31, hazard wires alerted
   // >= 2 s ahead 27 / 26 / 26 / 25 of 48, at all 39 of 48 throughout.
   double max_alert_start_ttc_s = 5.0;
+  // An alert starts only for a contact point (the crossing it tells) inside the current
+  // image: a crossing the camera does not see is not measured (an oblique or extrapolated
+  // fit can put it at the user's feet while the wire is seen metres ahead).
+  bool alert_contact_in_view = true;
   // m: an alert whose wire's 3D curve has not yet been triangulated from several views is
   // told only while its crossing is at least this far (0 = always told). Off by default: at
   // 6 m it cut the false-alert events of the synthetic suite by a quarter (42 -> 31 over
@@ -110,6 +114,10 @@ struct WireParams {
   int alert_window = 5;               // frames
   double alert_hold_s = 0.4;          // s, an alert outlives a loss of hazard geometry this long
   double contact_hold_s = 0.1;        // s, an alert at 0 m (at the wire) ends after this
+  // s, an alert whose wire is in the field of view but not observed ends after this (0 =
+  // never; the track's own timeout then ends it). Near contact a wire leaves the view and
+  // the alert holds to contact; a wire still in view and not seen is no longer measured.
+  double alert_unseen_hold_s = 1.0;
   double min_alert_confidence = 0.2;  // 0..1
   // m, fitted extent a track needs to start an alert (a path-crossing wire spans the corridor,
   // but only its part with converged depth is fitted: 0.6-0.9 m for the suite's hazard wires
@@ -237,6 +245,9 @@ struct WireParams {
       "s, while walking an alert starts only once the time to contact is below this (0 = no "
       "limit; standing still, max_alert_distance_m alone applies): far crossings have the "
       "least certain depths, and a warning far earlier than needed is a false alarm when wrong");
+    v("alert_contact_in_view", alert_contact_in_view,
+      "an alert starts only if its contact point projects into the current image: a crossing "
+      "the camera does not see is an extrapolation of the 3D curve, not a measurement");
     v("untriangulated_alert_min_distance_m", untriangulated_alert_min_distance_m,
       "m, an alert about a wire whose 3D curve has not yet been triangulated from the rays of "
       "several views (the parallax of walking) is told only while its crossing is at least this "
@@ -256,6 +267,9 @@ struct WireParams {
     v("contact_hold_s", contact_hold_s,
       "s, an alert telling 0 m (the user at the wire) ends after this long: the wire is then "
       "above the field of view and no longer measured, and telling 0 m on is no help");
+    v("alert_unseen_hold_s", alert_unseen_hold_s,
+      "s, an alert whose wire is in the field of view but not observed ends after this long (0 "
+      "= only the track timeout ends it): out of view (near contact) it holds to contact");
     v("min_alert_confidence", min_alert_confidence,
       "0..1, minimal evidence confidence of an alert (recent hits x depth sigma x isolation; the "
       "scale confidence only multiplies the reported confidence)");
