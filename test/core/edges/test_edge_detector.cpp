@@ -374,6 +374,63 @@ TEST(EdgeDetector, BrokenWireJoinedIntoOneCandidate) {
   EXPECT_EQ(cand, 0);
 }
 
+// The label tests a connected structure as a whole, and joins extend connectivity across
+// small gaps as linking does across touching points: a thin line that continues (after a
+// 4 px gap) into a long step edge of the same polarity is one structure, not thin as a
+// whole, and neither part is a candidate — as if the two had been linked into one chain.
+// (Testing the members alone after a failed join was measured worse: seeds 1-6 false-alert
+// events 38 -> 44, held-out seeds 7-10 21 -> 26, alerts >= 2 s ahead 28 -> 28 / 14 -> 13.)
+TEST(EdgeDetector, JoinedStructureIsLabelledAsAWhole) {
+  const int w = 240, h = 120;
+  cv::Mat img(h, w, CV_64F, cv::Scalar(170));
+  const double y_line = 60.3;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (x < 100) {  // thin dark line, 1 px wide
+        const double u = y - y_line;
+        img.at<double>(y, x) = 170 - 100 * (phi((u + 0.5) / 0.5) - phi((u - 0.5) / 0.5));
+      } else if (x >= 104) {  // step: dark below the line's upper edge
+        img.at<double>(y, x) = y > y_line - 0.5 ? 70 : 170;
+      }
+    }
+  EdgeDetector det;
+  const EdgeMap m = detectSettled(det, toGray8(img, 2.0));
+  checkInvariants(m);
+  // The line's upper edge (above its centre) continues into the step; its lower edge has
+  // the other polarity and is not joined.
+  int upper = 0, upper_cand = 0, lower = 0, lower_cand = 0, step_cand = 0;
+  for (const EdgePoint& p : m.points) {
+    if (p.filtered || std::abs(p.pos_px.y() - y_line) > 3.0 || p.pos_px.x() < 8) continue;
+    const bool cand = p.label == kLabelWireCandidate;
+    if (p.pos_px.x() < 92 && p.pos_px.y() < y_line) {
+      ++upper;
+      upper_cand += cand;
+    } else if (p.pos_px.x() < 92) {
+      ++lower;
+      lower_cand += cand;
+    } else if (p.pos_px.x() > 115 && p.pos_px.x() < w - 8) {
+      step_cand += cand;
+    }
+  }
+  ASSERT_GT(upper, 50);
+  ASSERT_GT(lower, 50);
+  const int line_pts = upper + lower;
+  EXPECT_EQ(upper_cand, 0) << "joined to the step: not thin as a whole";
+  EXPECT_GE(lower_cand, 0.9 * lower);
+  EXPECT_EQ(step_cand, 0);
+  // Without joins the line alone is a candidate (both of its edges).
+  EdgeParams p;
+  p.wire_join_gap_px = 0.0;
+  EdgeDetector det0(p);
+  const EdgeMap m0 = detectSettled(det0, toGray8(img, 2.0));
+  int cand0 = 0;
+  for (const EdgePoint& q : m0.points)
+    if (!q.filtered && std::abs(q.pos_px.y() - y_line) <= 3.0 && q.pos_px.x() >= 8 &&
+        q.pos_px.x() < 92)
+      cand0 += q.label == kLabelWireCandidate;
+  EXPECT_GE(cand0, 0.9 * line_pts);
+}
+
 TEST(EdgeDetector, BlackAndSaturatedFramesGiveNoPoints) {
   EdgeDetector det;
   EdgeMap m;
