@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # README command 1: the detector on the built-in demo walk, through the real ROS node.
 #  1. installs missing packages and builds (first run only takes minutes);
-#  2. renders the synthetic `demo` walk with ground truth (cached in build/demo_walk);
+#  2. renders the synthetic `demo` walk with ground truth (cached in build/demo_walk, or
+#     $TWV_BUILD_DIR/demo_walk as scripts/build.sh);
 #  3. replays it with a real ROS master (roslaunch replay.launch: dataset_player ->
 #     thin_wire_vo nodelet), printing alerts as a person would hear them;
 #  4. writes a report folder: trajectory top view with detected and true wires, alert
@@ -23,10 +24,11 @@ done
 
 ./scripts/setup.sh
 ./scripts/build.sh
-BIN=$ROOT/build/devel/lib/thin_wire_vo
+BUILD=$ROOT/${TWV_BUILD_DIR:-build}  # as scripts/build.sh
+BIN=$BUILD/devel/lib/thin_wire_vo
 export PATH=/usr/bin:$PATH ROS_HOSTNAME=localhost
 
-WALK=$ROOT/build/demo_walk
+WALK=$BUILD/demo_walk
 STAMP_FILE=$WALK/.rendered_by
 KEY=$(sha1sum "$BIN/synth_walk" | cut -c1-12)
 if [ ! -f "$WALK/walk.bag" ] || [ "$(cat "$STAMP_FILE" 2>/dev/null)" != "$KEY" ]; then
@@ -38,7 +40,7 @@ else
   echo "== demo walk cached in $WALK"
 fi
 
-REPORT=$ROOT/build/demo_report
+REPORT=$BUILD/demo_report
 RUN=$REPORT/run
 rm -rf "$REPORT"
 mkdir -p "$RUN"
@@ -48,7 +50,7 @@ if [ "$MODE" = ros ]; then
   # setup.bash reads unset variables (ROS_DISTRO): not under set -u.
   set +u
   # shellcheck disable=SC1091
-  source "$ROOT/build/devel/setup.bash"
+  source "$BUILD/devel/setup.bash"
   set -u
   export ROS_HOME=$REPORT/ros_home ROS_MASTER_URI=http://localhost:11391
   roscore -p 11391 > "$REPORT/roscore.log" 2>&1 &
