@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -1038,11 +1039,9 @@ void EdgeDetector::joinWireChains(const EdgeMap& out) {
   // Grid of ends (cells of the gap size): candidates of an end lie in its 3x3 cells.
   const int cw = std::max(1, static_cast<int>(std::ceil(out.width / gap))) + 1;
   const int chh = std::max(1, static_cast<int>(std::ceil(out.height / gap))) + 1;
-  auto cell = [&](const Eigen::Vector2f& q) {
-    const int cx = std::min(cw - 1, std::max(0, static_cast<int>(q.x() / gap)));
-    const int cy = std::min(chh - 1, std::max(0, static_cast<int>(q.y() / gap)));
-    return cy * cw + cx;
-  };
+  auto cell_x = [&](float x) { return std::min(cw - 1, std::max(0, static_cast<int>(x / gap))); };
+  auto cell_y = [&](float y) { return std::min(chh - 1, std::max(0, static_cast<int>(y / gap))); };
+  auto cell = [&](const Eigen::Vector2f& q) { return cell_y(q.y()) * cw + cell_x(q.x()); };
   const int ne = static_cast<int>(ends_.size());
   std::vector<int>& cell_start = join_cells_;
   std::vector<int>& order = join_order_;
@@ -1056,8 +1055,7 @@ void EdgeDetector::joinWireChains(const EdgeMap& out) {
   end_best_.assign(ne, -1);
   for (int i = 0; i < ne; ++i) {
     const ChainEnd& a = ends_[i];
-    const int cx = std::min(cw - 1, std::max(0, static_cast<int>(a.pos.x() / gap)));
-    const int cy = std::min(chh - 1, std::max(0, static_cast<int>(a.pos.y() / gap)));
+    const int cx = cell_x(a.pos.x()), cy = cell_y(a.pos.y());
     float best = gap;
     for (int y = std::max(0, cy - 1); y <= std::min(chh - 1, cy + 1); ++y) {
       for (int x = std::max(0, cx - 1); x <= std::min(cw - 1, cx + 1); ++x) {
@@ -1135,7 +1133,6 @@ void EdgeDetector::labelWires(EdgeMap& out) {
     bool two_points = false;
     for (int c = r; c >= 0; c = next[c]) {
       EdgeChain& ch = out.chains[c];
-      ch.wire_reject = 0;
       if (joined) ch.wire_group = r;
       length += ch.length_px;
       np_total += ch.num_points;

@@ -133,13 +133,11 @@ HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, do
   return g;
 }
 
-bool pointInView(const Eigen::Vector3d& p_odom, const Eigen::Isometry3d& T_odom_cam,
-                 const CameraModel& cam, double min_depth_m) {
-  if (!p_odom.allFinite()) return false;
-  const Eigen::Vector3d pc = T_odom_cam.inverse() * p_odom;
+bool pointInImage(const Eigen::Vector3d& p_cam, const CameraModel& cam, double min_depth_m,
+                  double margin_px) {
   Eigen::Vector2d px;
-  return pc.z() > min_depth_m && cam.project(pc, &px) && px.x() >= 0.0 && px.y() >= 0.0 &&
-         px.x() <= cam.width && px.y() <= cam.height;
+  return p_cam.z() >= min_depth_m && cam.project(p_cam, &px) && px.x() >= margin_px &&
+         px.y() >= margin_px && px.x() < cam.width - margin_px && px.y() < cam.height - margin_px;
 }
 
 int AlertStateMachine::recentHits(int window) const {

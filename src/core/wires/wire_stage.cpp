@@ -389,20 +389,20 @@ struct WireStage::Impl {
 
   // Image polylines (ideal px) a chain is compared with; ok=false marks breaks.
   struct Polyline {
-    std::vector<Eigen::Vector2f> px;
-    std::vector<uint8_t> ok;
     // Segments between consecutive valid points, in order: start, direction, squared length.
     std::vector<Eigen::Vector2f> seg_a, seg_d;
     std::vector<float> seg_l2;
+    Eigen::Vector2f last{0.f, 0.f};  // the point added last, and whether it was valid
+    bool last_ok = false;
     float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f;
     void add(const Eigen::Vector2f& q, bool valid) {
-      if (valid && !ok.empty() && ok.back()) {
-        seg_a.push_back(px.back());
-        seg_d.push_back(q - px.back());
+      if (valid && last_ok) {
+        seg_a.push_back(last);
+        seg_d.push_back(q - last);
         seg_l2.push_back(seg_d.back().squaredNorm());
       }
-      px.push_back(q);
-      ok.push_back(valid ? 1 : 0);
+      last = q;
+      last_ok = valid;
       if (!valid) return;
       xmin = std::min(xmin, q.x());
       xmax = std::max(xmax, q.x());
@@ -1209,12 +1209,7 @@ struct WireStage::Impl {
     t.curve.sample(16, &s);
     const Eigen::Isometry3d T_cam_odom = in->T_odom_cam.inverse();
     int vis = 0;
-    for (const auto& q : s) {
-      const Eigen::Vector3d pc = T_cam_odom * q;
-      Eigen::Vector2d px;
-      if (pc.z() < params.min_depth_m || !cam->project(pc, &px)) continue;
-      if (px.x() >= 2 && px.y() >= 2 && px.x() < cam->width - 2 && px.y() < cam->height - 2) ++vis;
-    }
+    for (const auto& q : s) vis += pointInImage(T_cam_odom * q, *cam, params.min_depth_m, 2.0);
     return static_cast<double>(vis) / s.size();
   }
 
@@ -1394,7 +1389,7 @@ struct WireStage::Impl {
             t.triangulated || p.max_alert_rel_sigma <= 0.0 || t.rel_sigma <= p.max_alert_rel_sigma;
         const bool contact_seen =
             !t.geo.hazard || !p.alert_contact_in_view ||
-            pointInView(t.geo.contact_odom, in->T_odom_cam, *cam, p.min_depth_m);
+            pointInImage(in->T_odom_cam.inverse() * t.geo.contact_odom, *cam, p.min_depth_m, 0.0);
         const bool alertable = t.confirmed && long_enough && crossing && background_ok &&
                                parallax && depth_known && contact_seen;
         const bool active_before = t.alert.active();

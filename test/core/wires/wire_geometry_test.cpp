@@ -257,18 +257,26 @@ TEST(HazardGeometry, TimeToContactAndPassing) {
   EXPECT_TRUE(g.passed);
 }
 
-// pointInView (the alert_contact_in_view start gate): a head-height contact point ahead of
-// the camera is in view at 4 m; at 0.2 m (an extrapolated crossing at the user's feet) it is
-// far above the image; behind the camera it is not in view.
+// pointInImage (the alert_contact_in_view start gate, and whether a track is in view): a
+// head-height contact point ahead of the camera is in view at 4 m; at 0.2 m (an
+// extrapolated crossing at the user's feet) it is far above the image; behind the camera it
+// is not in view; a point near the border is out once the margin covers it.
 TEST(HazardGeometry, ContactPointInView) {
-  const Eigen::Isometry3d T_odom_cam = cameraPose({0, 0, 1.3});
+  const Eigen::Isometry3d T_cam_odom = cameraPose({0, 0, 1.3}).inverse();
   const CameraModel cam = testing_scene::testCamera();
-  EXPECT_TRUE(pointInView({4.0, 0.0, 1.9}, T_odom_cam, cam, 0.3));
-  EXPECT_TRUE(pointInView({4.0, 0.5, 1.0}, T_odom_cam, cam, 0.3));
-  EXPECT_FALSE(pointInView({0.2, 0.0, 1.9}, T_odom_cam, cam, 0.3));
-  EXPECT_FALSE(pointInView({-2.0, 0.0, 1.3}, T_odom_cam, cam, 0.3));
-  EXPECT_FALSE(pointInView({4.0, 30.0, 1.3}, T_odom_cam, cam, 0.3));  // far to the side
-  EXPECT_FALSE(pointInView(Eigen::Vector3d::Constant(std::nan("")), T_odom_cam, cam, 0.3));
+  auto in_view = [&](const Eigen::Vector3d& p_odom, double margin_px = 0.0) {
+    return pointInImage(T_cam_odom * p_odom, cam, 0.3, margin_px);
+  };
+  EXPECT_TRUE(in_view({4.0, 0.0, 1.9}));
+  EXPECT_TRUE(in_view({4.0, 0.5, 1.0}));
+  EXPECT_FALSE(in_view({0.2, 0.0, 1.9}));
+  EXPECT_FALSE(in_view({-2.0, 0.0, 1.3}));
+  EXPECT_FALSE(in_view({4.0, 30.0, 1.3}));  // far to the side
+  EXPECT_FALSE(in_view(Eigen::Vector3d::Constant(std::nan(""))));
+  // 1 px inside the left border (camera x = -(cx - 1) / fx at depth 1 m).
+  const Eigen::Vector3d near_border(-(cam.cx - 1.0) / cam.fx, 0.0, 1.0);
+  EXPECT_TRUE(pointInImage(near_border, cam, 0.3, 0.0));
+  EXPECT_FALSE(pointInImage(near_border, cam, 0.3, 2.0));
 }
 
 TEST(AlertStateMachine, PersistenceHoldAndPassing) {

@@ -158,7 +158,9 @@ class EdgeDetector {
   cv::Mat g0_, dog_;            // CV_16SC1, kBlurScale units per grey level
   std::vector<int> join_root_;  // per chain: union-find parent of the wire-candidate joins
   struct ChainEnd {
-    Eigen::Vector2f pos, out_dir, grad;  // end point, unit outward direction, its gradient
+    // End point, unit outward direction, gradient a few points inside (where a fading
+    // edge has not curled yet).
+    Eigen::Vector2f pos, out_dir, grad;
     int chain;
   };
   std::vector<ChainEnd> ends_;

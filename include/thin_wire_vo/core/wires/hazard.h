@@ -57,10 +57,10 @@ struct HazardGeometry {
 HazardGeometry evaluateHazard(const WireCurve& curve, const WalkingFrame& wf, double ground_z_m,
                               const WireParams& p);
 
-// Whether p_odom lies in front of the camera at T_odom_cam (depth > min_depth_m) and
-// projects inside its image.
-bool pointInView(const Eigen::Vector3d& p_odom, const Eigen::Isometry3d& T_odom_cam,
-                 const CameraModel& cam, double min_depth_m);
+// Whether p_cam (camera optical frame, m) lies at least min_depth_m in front of the camera
+// and projects inside its image, margin_px away from the borders (false for NaN).
+bool pointInImage(const Eigen::Vector3d& p_cam, const CameraModel& cam, double min_depth_m,
+                  double margin_px);
 
 // Alert persistence for one wire track.
 class AlertStateMachine {
