@@ -96,11 +96,17 @@ fails = []
 def check(c, what):
     print(("ok   " if c else "FAIL ") + what)
     if not c: fails.append(what)
-check(20 <= len(imgs) <= 25 and len(infos) == len(imgs), "%d images, %d camera_infos (25 frames; the first may be missed while connecting)" % (len(imgs), len(infos)))
+# The two topics connect separately: the first message(s) of either may be missed while
+# connecting, so compare the pairs from the first stamp both topics received on.
+t0 = max(imgs[0]["stamp"], infos[0]["stamp"]) if imgs and infos else 0.0
+pi = [i for i in imgs if i["stamp"] >= t0]
+pc = [c for c in infos if c["stamp"] >= t0]
+check(20 <= len(pi) <= 25 and len(pc) == len(pi) and len(imgs) - len(pi) <= 2 and len(infos) - len(pc) <= 2,
+      "%d images, %d camera_infos, %d pairs from the first common stamp (25 frames; the first may be missed while connecting)" % (len(imgs), len(infos), len(pi)))
 if not imgs: sys.exit(1)
 check(all(i["w"] == 640 and i["h"] == 480 and i["enc"] == "bgr8" and i["step"] == 1920 for i in imgs), "640x480 bgr8, step 1920")
 check(all(i["frame_id"] == "cam_test" for i in imgs + infos), "frame_id cam_test on images and camera_info")
-check([i["stamp"] for i in imgs] == [c["stamp"] for c in infos], "camera_info stamps = image stamps")
+check([i["stamp"] for i in pi] == [c["stamp"] for c in pc], "camera_info stamps = image stamps")
 lv = [i["level"] for i in imgs]
 check(all(b > a for a, b in zip(lv, lv[1:])) and lv[-1] > 40 + 6 * 23, "frames in file order, up to the last (grey %.0f..%.0f)" % (lv[0], lv[-1]))
 dt = np.diff([i["stamp"] for i in imgs])
