@@ -11,7 +11,7 @@ import sys, math, yaml, collections
 # Start conditions of an alert (T line field 25, wire_stage.cpp hazards()): the frames where the
 # wire's track was hazardous but not alerted are counted under each condition it failed.
 BLOCKS = [(1, 'unconf'), (2, 'short'), (4, 'along'), (8, 'below'), (16, 'lowconf'),
-          (32, 'hits'), (64, 'near'), (128, 'epi'), (256, 'sigma'), (512, 'far'), (1024, 'offview')]
+          (32, 'hits'), (64, 'near'), (128, 'epi'), (256, 'sigma'), (512, 'far'), (1024, 'offview'), (2048, 'dup')]
 gt_dir, dump_path = sys.argv[1], sys.argv[2]
 verbose = len(sys.argv) > 3
 sc = yaml.safe_load(open(gt_dir + '/scene.yaml'))

@@ -151,6 +151,7 @@ bool checkWireParams(const WireParams& p, std::string* error) {
   nonneg("height_margin_m", p.height_margin_m);
   nonneg("alert_hold_s", p.alert_hold_s);
   nonneg("alert_unseen_hold_s", p.alert_unseen_hold_s);
+  nonneg("alert_duplicate_px", p.alert_duplicate_px);
   nonneg("contact_hold_s", p.contact_hold_s);
   nonneg("untriangulated_alert_min_distance_m", p.untriangulated_alert_min_distance_m);
   nonneg("isolation_exclude_px", p.isolation_exclude_px);
@@ -772,7 +773,10 @@ struct WireStage::Impl {
     if (chi2 > kTentativeMaxChi2 || c.length() < p.min_length_m ||
         c.z_poly[2] < p.min_sag_curvature || c.z_poly[2] > p.max_sag_curvature)
       return;
-    if (t->triangulated && directionCos(c, t->curve) < cosDeg(25.0)) return;
+    // (Also the first solution against the per-point-depth fit: a triangulation that turns
+    // the wire is most often a degenerate one, e.g. a line near the camera's own height
+    // stretched into a long oblique line that reaches into the corridor.)
+    if (directionCos(c, t->curve) < cosDeg(25.0)) return;
     // With a recent per-point depth estimate the rays must add information (cut its
     // sigma to 30 %) and may not move the wire beyond 3 prior sigmas; without, a jump beyond
     // 3 x (sigma + 10 % of the range) from the last solution is a mix-up.
@@ -1274,14 +1278,18 @@ struct WireStage::Impl {
       bool act = false;
       for (const auto& al : out->alerts) act |= al.id == t.id;
       int chain0 = t.frame_points.empty() ? -1 : edges->points[t.frame_points[0]].chain;
+      // ... the last two fields: image distance (px) of the projected contact point to the
+      // track's observed edges (-1: no hazard), and planeSin (-1: no walking direction).
       std::fprintf(dump,
                    "T %u %d %d %d %d %.2f %.3f %.2f %d %.2f %.2f %d %.2f %d %.3f %.3f %.3f %.3f "
-                   "%.3f %.3f %.3f %.3f %.3f %d %d %d %.3f %.3f\n",
+                   "%.3f %.3f %.3f %.3f %.3f %d %d %d %.3f %.3f %.1f %.4f\n",
                    t.id, t.confirmed ? 1 : 0, t.observed_now ? 1 : 0, t.recentHits(5),
                    t.triangulated ? 1 : 0, t.isolationScore(), t.curve.length(), t.range_m,
                    t.geo.hazard ? 1 : 0, t.geo.distance_m, t.geo.height_m, t.geo.level, t.rel_sigma,
                    act ? 1 : 0, mid.x(), mid.y(), mid.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(),
-                   chain0, t.alert.recentHits(5), t.alert_block, confidence(t), t.epipolar_sin);
+                   chain0, t.alert.recentHits(5), t.alert_block, confidence(t), t.epipolar_sin,
+                   t.geo.hazard ? std::min(999.0, contactGapPx(t)) : -1.0,
+                   have_walk ? planeSin(t) : -1.0);
     }
   }
 
@@ -1333,6 +1341,72 @@ struct WireStage::Impl {
       else if (all.size() >= 5)
         t.epipolar_sin = medianOf(all);
     }
+  }
+
+  // Image distance (px) from the projected contact point to the nearest edge point the
+  // track observed in this frame; infinite if it was not observed or the point is behind.
+  double contactGapPx(const Track& t) const {
+    double best2 = std::numeric_limits<double>::infinity();
+    if (!t.observed_now || t.frame_points.empty()) return best2;
+    const Eigen::Vector3d p_cam = in->T_odom_cam.inverse() * t.geo.contact_odom;
+    Eigen::Vector2d px;
+    if (!(p_cam.z() >= params.min_depth_m) || !cam->project(p_cam, &px)) return best2;
+    for (int pid : t.frame_points)
+      best2 = std::min(best2, (edges->points[pid].pos_undist_px.cast<double>() - px).squaredNorm());
+    return std::sqrt(best2);
+  }
+
+  // |sin| of the angle between the walking direction and the plane through the camera centre
+  // and the track's 3D line (the plane its image line back-projects to): the parallax of
+  // walking that measures the line's depth is proportional to it.
+  double planeSin(const Track& t) const {
+    const Eigen::Isometry3d T_cam_odom = in->T_odom_cam.inverse();
+    const Eigen::Vector3d a = T_cam_odom * t.curve.pointOdom(t.curve.s_min);
+    const Eigen::Vector3d b = T_cam_odom * t.curve.pointOdom(t.curve.s_max);
+    const Eigen::Vector3d n = a.cross(b);
+    if (!(n.norm() > 1e-12)) return 0.0;
+    return std::abs(n.normalized().dot(T_cam_odom.linear() * walk.forward_odom));
+  }
+
+  // Median image distance (px) from the edge points track t observed this frame to the
+  // projected curve of track o (a polyline); infinite if t was not observed or o is not in
+  // front of the camera.
+  double imageDistancePx(const Track& t, const Track& o) const {
+    const double inf = std::numeric_limits<double>::infinity();
+    if (!t.observed_now || t.frame_points.empty()) return inf;
+    std::vector<Eigen::Vector3d> s;
+    o.curve.sample(32, &s);
+    const Eigen::Isometry3d T_cam_odom = in->T_odom_cam.inverse();
+    std::vector<Eigen::Vector2d> poly;
+    for (const auto& q : s) {
+      const Eigen::Vector3d c = T_cam_odom * q;
+      Eigen::Vector2d px;
+      if (c.z() >= params.min_depth_m && cam->project(c, &px)) poly.push_back(px);
+    }
+    if (poly.size() < 2) return inf;
+    std::vector<double> d;
+    const size_t step = std::max<size_t>(1, t.frame_points.size() / 24);
+    for (size_t k = 0; k < t.frame_points.size(); k += step) {
+      const Eigen::Vector2d x = edges->points[t.frame_points[k]].pos_undist_px.cast<double>();
+      double best2 = inf;
+      for (size_t i = 0; i + 1 < poly.size(); ++i) {
+        const Eigen::Vector2d ab = poly[i + 1] - poly[i];
+        const double l2 = ab.squaredNorm();
+        const double u = l2 > 0.0 ? std::min(1.0, std::max(0.0, (x - poly[i]).dot(ab) / l2)) : 0.0;
+        best2 = std::min(best2, (poly[i] + u * ab - x).squaredNorm());
+      }
+      d.push_back(std::sqrt(best2));
+    }
+    return medianOf(d);
+  }
+
+  // Another track alerting at this level whose image t's observed edges lie on.
+  bool duplicatesActiveAlert(const Track& t) const {
+    for (const Track& o : tracks) {
+      if (&o == &t || !o.alert.active() || o.alert.reported().level != t.geo.level) continue;
+      if (imageDistancePx(t, o) <= params.alert_duplicate_px) return true;
+    }
+    return false;
   }
 
   void hazards(double stamp, WireFrameOutput* out) {
@@ -1390,9 +1464,11 @@ struct WireStage::Impl {
         const bool contact_seen =
             !t.geo.hazard || !p.alert_contact_in_view ||
             pointInImage(in->T_odom_cam.inverse() * t.geo.contact_odom, *cam, p.min_depth_m, 0.0);
-        const bool alertable = t.confirmed && long_enough && crossing && background_ok &&
-                               parallax && depth_known && contact_seen;
         const bool active_before = t.alert.active();
+        const bool unique = active_before || !t.geo.hazard || p.alert_duplicate_px <= 0.0 ||
+                            !duplicatesActiveAlert(t);
+        const bool alertable = t.confirmed && long_enough && crossing && background_ok &&
+                               parallax && depth_known && contact_seen && unique;
         bool on =
             t.alert.update(stamp, alertable, t.observed_now && t.geo.hazard, t.geo, evidence, p);
         // In view but unseen this long (lifecycle() keeps last_out_of_view): the geometry
@@ -1412,6 +1488,7 @@ struct WireStage::Impl {
           t.alert_block |= parallax ? 0 : 128;
           t.alert_block |= depth_known ? 0 : 256;
           t.alert_block |= contact_seen ? 0 : 1024;
+          t.alert_block |= unique ? 0 : 2048;
           t.alert_block |= static_cast<int>(t.alert.startBlocks(t.geo, evidence, p));
         }
         // Optionally (untriangulated_alert_min_distance_m > 0), near the user an alert is told

@@ -716,6 +716,53 @@ TEST(WireStage, AlertOfAWireNoLongerSeenInViewEnds) {
   EXPECT_EQ(alerts_in(p, kVanish + 40, kVanish + 60), 20);
 }
 
+TEST(WireStage, OneWireSeenAtTwoDepthsIsToldOnce) {
+  // A head wire 6 m ahead, and from frame kGhost on a second line lying just beside its image
+  // (9 px lower) at 60 % of its depth, rebuilt every frame from the current camera: one
+  // wire's image fitted at two depths (as a thick cable's two edges, or pieces of one wire,
+  // can be). Per-point depths only (no triangulation, which would put both on one set of
+  // rays). Without the duplicate gate both are told; with it, only the first.
+  constexpr int kGhost = 8;
+  const auto wire = headWire(6.0);
+  auto scene_at = [&](int k, std::set<int>* wires) {
+    Scene s;
+    addBackground(&s);
+    wires->insert(static_cast<int>(s.objects.size()));
+    s.add(wire, true, true);
+    if (k >= kGhost) {
+      // The walk's camera centre at frame k (walk() below).
+      const Eigen::Vector3d c(kSpeed * kDt * k, 0.0,
+                              kCamZ + 0.02 * std::sin(2 * M_PI * 2.0 * kDt * k));
+      std::vector<Eigen::Vector3d> ghost;
+      for (const auto& q : wire) {
+        const Eigen::Vector3d g = c + 0.6 * (q - c);
+        ghost.push_back(g - Eigen::Vector3d(0, 0, 9.0 / 460.0 * (g - c).x()));
+      }
+      wires->insert(static_cast<int>(s.objects.size()));
+      s.add(ghost, true, true);
+    }
+    return s;
+  };
+  auto count = [&](const WireParams& p, int* two, int* any) {
+    *two = *any = 0;
+    for (const Frame& f : walk(50, scene_at, WalkOptions(), p)) {
+      *any += f.out.alerts.empty() ? 0 : 1;
+      *two += f.out.alerts.size() >= 2 ? 1 : 0;
+    }
+  };
+  WireParams p;
+  p.triangulate = false;
+  p.alert_duplicate_px = 0.0;
+  int two = 0, any = 0;
+  count(p, &two, &any);
+  ASSERT_GT(two, 5) << "the scene must give two alerts without the gate";
+  p.alert_duplicate_px = 12.0;
+  int two_gated = 0, any_gated = 0;
+  count(p, &two_gated, &any_gated);
+  EXPECT_EQ(two_gated, 0);
+  EXPECT_GE(any_gated, any - 2);  // the wire is still told
+}
+
 }  // namespace
 }  // namespace twv
 

@@ -102,6 +102,11 @@ struct WireParams {
   // image: a crossing the camera does not see is not measured (an oblique or extrapolated
   // fit can put it at the user's feet while the wire is seen metres ahead).
   bool alert_contact_in_view = true;
+  // px: no new alert starts for a track whose observed edges lie (median) within this image
+  // distance of the projected curve of a track already alerting at the same level (0 = off):
+  // one wire's image seen at two depths (its two edges, pieces fitted apart) is one wire,
+  // and the second, later estimate is most often the wrong one (a "distance off" alert).
+  double alert_duplicate_px = 0.0;
   // m: an alert whose wire's 3D curve has not yet been triangulated from several views is
   // told only while its crossing is at least this far (0 = always told). Off by default: at
   // 6 m it cut the false-alert events of the synthetic suite by a quarter (42 -> 31 over
@@ -248,6 +253,10 @@ struct WireParams {
     v("alert_contact_in_view", alert_contact_in_view,
       "an alert starts only if its contact point projects into the current image: a crossing "
       "the camera does not see is an extrapolation of the 3D curve, not a measurement");
+    v("alert_duplicate_px", alert_duplicate_px,
+      "px, no new alert starts for a track whose observed edges lie (median) within this image "
+      "distance of the projected curve of a track already alerting at the same level (0 = "
+      "off): one wire's image at two depths is one wire, told once");
     v("untriangulated_alert_min_distance_m", untriangulated_alert_min_distance_m,
       "m, an alert about a wire whose 3D curve has not yet been triangulated from the rays of "
       "several views (the parallax of walking) is told only while its crossing is at least this "
