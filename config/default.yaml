@@ -240,9 +240,10 @@ wires:
   max_alert_rel_sigma: 0.5  # relative depth sigma of the map fit above which a wire track not yet triangulated from several views does not start an alert: its depth, hence its distance, height and even whether it crosses the path, is not measured yet (0 = no limit)
   max_alert_start_ttc_s: 5  # s, while walking an alert starts only once the time to contact is below this (0 = no limit; standing still, max_alert_distance_m alone applies): far crossings have the least certain depths, and a warning far earlier than needed is a false alarm when wrong
   alert_contact_in_view: true  # an alert starts only if its contact point projects into the current image: a crossing the camera does not see is an extrapolation of the 3D curve, not a measurement
+  alert_duplicate_px: 0  # px, no new alert starts for a track whose observed edges lie (median) within this image distance of the projected curve of a track already alerting at the same level (0 = off): one wire's image at two depths is one wire, told once
   untriangulated_alert_min_distance_m: 0  # m, an alert about a wire whose 3D curve has not yet been triangulated from the rays of several views (the parallax of walking) is told only while its crossing is at least this far; nearer, one frame's map depths are too often a line on a wall or the ground behind, or a wire placed too far and told after the user passed it (0 = always told; a trade: fewer false alerts, later or lost true ones)
   passed_margin_m: 0.1  # m, a crossing this far behind the camera counts as passed
-  min_start_distance_m: 0.3  # m, a new alert does not start for a wire closer than this along the walking direction (a passed wire seen again overhead; a running alert continues to contact)
+  min_start_distance_m: 1  # m, a new alert does not start for a wire closer than this along the walking direction: nearer, a walking user has under a reaction time left, and a wire first seen there is mostly a passed wire seen again overhead or a line at the start of a walk (a running alert continues to contact)
   alert_start_hits: 3  # hazardous observations in the last alert_window frames that start an alert
   alert_window: 5  # frames of the alert start window
   alert_hold_s: 0.4  # s, an alert outlives a loss of hazard geometry this long (no flicker)

@@ -114,7 +114,13 @@ struct WireParams {
   // ahead whose triangulation never passed was not told at all.
   double untriangulated_alert_min_distance_m = 0.0;
   double passed_margin_m = 0.1;       // m, a crossing this far behind the camera is passed
-  double min_start_distance_m = 0.3;  // m, no new alert for a wire closer than this (passed wires)
+  // m, no new alert for a wire closer than this (0.3 until session 13). Nearer than about
+  // 1 m the user, at walking speed, has under a reaction time (~0.7 s) left; a wire first
+  // seen that near is mostly not a wire: a passed one seen again overhead, or a line at the
+  // start of a walk before the motion is known. A running alert continues to contact.
+  // Suite seeds 1-6 (48 walks) at 0.3 / 1.0 m: false-alert events 37 / 32, hazard wires
+  // alerted 39 / 39, >= 2 s ahead 28 / 28; held out (seeds 7-10) unchanged (18 events).
+  double min_start_distance_m = 1.0;
   int alert_start_hits = 3;           // hazardous observations in the last alert_window frames
   int alert_window = 5;               // frames
   double alert_hold_s = 0.4;          // s, an alert outlives a loss of hazard geometry this long
@@ -266,8 +272,10 @@ struct WireParams {
     v("passed_margin_m", passed_margin_m,
       "m, a crossing this far behind the camera counts as passed");
     v("min_start_distance_m", min_start_distance_m,
-      "m, a new alert does not start for a wire closer than this along the walking direction "
-      "(a passed wire seen again overhead; a running alert continues to contact)");
+      "m, a new alert does not start for a wire closer than this along the walking direction: "
+      "nearer, a walking user has under a reaction time left, and a wire first seen there is "
+      "mostly a passed wire seen again overhead or a line at the start of a walk (a running "
+      "alert continues to contact)");
     v("alert_start_hits", alert_start_hits,
       "hazardous observations in the last alert_window frames that start an alert");
     v("alert_window", alert_window, "frames of the alert start window");
