@@ -63,16 +63,21 @@ struct ImuParams {
   // systematic part of the VO's scale drift, 3 s is better on seeds 1-4 (32 walks):
   // |scale error| 12.8 -> 11.6 % [16.3 -> 13.9 %], metric ATE 5.2 -> 4.6 % [6.2 -> 5.6 %],
   // hazard wires alerted >= 2 s ahead 9 -> 11, false-alert events 31 -> 28; but the median
-  // distance error rose 17.4 -> 19.0 % [24.3 -> 29.2 %].
+  // distance error rose 17.4 -> 19.0 % [24.3 -> 29.2 %]. Session 13, 2 s against 3 s (seeds
+  // 1-6 [held out 7-10]): wscale 8.8 -> 8.4 % [7.7 -> 7.1 %], distance error 11.3 -> 10.3 %
+  // [12.7 -> 10.9 %], but false-alert events 32 -> 38 [18 -> 29]: kept at 3 s.
   double scale_short_forget_s = 3.0;
   // 1/s of excited motion, prior sigma of the relative drift rate of the VO's scale in the
   // long window (0: constant scale in the window; see ScaleEstimator). Off by default: at
   // 0.05 the suite's walking scale error fell 16.1 -> 15.7 % [22.2 -> 16.8 %] but the scale
   // then follows the VO's random drift with more noise: metric ATE 5.2 -> 6.6 % [6.2 ->
   // 7.2 %], false-alert events 14 -> 19 [17 -> 22] (seeds 1 2 [3 4], with the tracking's
-  // depth_noise_correction, which removed the systematic part of the drift).
+  // depth_noise_correction, which removed the systematic part of the drift). Session 13,
+  // seeds 1-6 at 0.02 / 0.05: wscale 8.8 -> 14.5 / 14.2 %, metric ATE 3.8 -> 6.3 / 6.4 %.
   double scale_drift_sigma_per_s = 0.0;
-  double scale_switch_sigmas = 2.0;  // disagreement (sigmas) at which the short window takes over
+  // Disagreement (sigmas) at which the short window takes over. Session 13, 1 instead of 2
+  // (seeds 1-6): wscale 8.8 -> 9.0 %, alerted >= 2 s ahead 28 -> 25 of 48.
+  double scale_switch_sigmas = 2.0;
   double scale_meas_sigma_mps2 = 0.15;     // m/s^2, assumed noise of one triplet equation
   double scale_min_excitation_mps2 = 0.3;  // m/s^2, rms linear acceleration for full confidence
   double scale_target_rel_sigma = 0.03;    // relative sigma of the scale counted as converged
