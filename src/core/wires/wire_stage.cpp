@@ -410,6 +410,21 @@ struct WireStage::Impl {
       ymin = std::min(ymin, q.y());
       ymax = std::max(ymax, q.y());
     }
+    // Lowers *best_sq (px^2) to the squared distance of q to the nearest segment where that
+    // is nearer, and then sets *dir (if given) to that segment's unit direction.
+    void nearest(const Eigen::Vector2f& q, float* best_sq, Eigen::Vector2f* dir) const {
+      for (size_t i = 0; i < seg_l2.size(); ++i) {
+        const Eigen::Vector2f& a = seg_a[i];
+        const Eigen::Vector2f& d = seg_d[i];
+        const float l2 = seg_l2[i];
+        const float u = l2 > 0.f ? std::min(1.f, std::max(0.f, (q - a).dot(d) / l2)) : 0.f;
+        const float dd = (a + u * d - q).squaredNorm();
+        if (dd < *best_sq) {
+          *best_sq = dd;
+          if (dir && l2 > 0.f) *dir = d / std::sqrt(l2);
+        }
+      }
+    }
   };
 
   // Projection of odom points (or directions at infinity if `at_infinity`) into the image.
@@ -451,17 +466,7 @@ struct WireStage::Impl {
         if (q.x() < pl.xmin - g || q.x() > pl.xmax + g || q.y() < pl.ymin - g ||
             q.y() > pl.ymax + g)
           continue;
-        for (size_t i = 0; i < pl.seg_l2.size(); ++i) {
-          const Eigen::Vector2f& a = pl.seg_a[i];
-          const Eigen::Vector2f& d = pl.seg_d[i];
-          const float l2 = pl.seg_l2[i];
-          const float u = l2 > 0.f ? std::min(1.f, std::max(0.f, (q - a).dot(d) / l2)) : 0.f;
-          const float dd = (a + u * d - q).squaredNorm();
-          if (dd < best) {
-            best = dd;
-            if (l2 > 0.f) best_dir = d / std::sqrt(l2);
-          }
-        }
+        pl.nearest(q, &best, &best_dir);
       }
       const double dk = best < 1e29f ? std::sqrt(best) : 1e9;
       dist.push_back(dk);
@@ -1376,26 +1381,15 @@ struct WireStage::Impl {
     if (!t.observed_now || t.frame_points.empty()) return inf;
     std::vector<Eigen::Vector3d> s;
     o.curve.sample(32, &s);
-    const Eigen::Isometry3d T_cam_odom = in->T_odom_cam.inverse();
-    std::vector<Eigen::Vector2d> poly;
-    for (const auto& q : s) {
-      const Eigen::Vector3d c = T_cam_odom * q;
-      Eigen::Vector2d px;
-      if (c.z() >= params.min_depth_m && cam->project(c, &px)) poly.push_back(px);
-    }
-    if (poly.size() < 2) return inf;
+    Polyline pl;
+    projectInto(s, false, &pl);
+    if (pl.seg_l2.empty()) return inf;
     std::vector<double> d;
     const size_t step = std::max<size_t>(1, t.frame_points.size() / 24);
     for (size_t k = 0; k < t.frame_points.size(); k += step) {
-      const Eigen::Vector2d x = edges->points[t.frame_points[k]].pos_undist_px.cast<double>();
-      double best2 = inf;
-      for (size_t i = 0; i + 1 < poly.size(); ++i) {
-        const Eigen::Vector2d ab = poly[i + 1] - poly[i];
-        const double l2 = ab.squaredNorm();
-        const double u = l2 > 0.0 ? std::min(1.0, std::max(0.0, (x - poly[i]).dot(ab) / l2)) : 0.0;
-        best2 = std::min(best2, (poly[i] + u * ab - x).squaredNorm());
-      }
-      d.push_back(std::sqrt(best2));
+      float best_sq = 1e30f;
+      pl.nearest(edges->points[t.frame_points[k]].pos_undist_px, &best_sq, nullptr);
+      d.push_back(std::sqrt(best_sq));
     }
     return medianOf(d);
   }
