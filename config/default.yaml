@@ -30,6 +30,9 @@ edges:
   wire_join_gap_px: 12  # px, chains continuing each other end to end across a gap up to this are tested as one wire candidate (a wire broken by crossing edges or faint stretches; 0 = off)
   wire_join_max_angle_deg: 20  # deg, max direction change between joined chains (and of the gap against them)
   wire_join_max_offset_px: 2  # px, max offset of the next chain's end from the line of the previous chain's end
+  wire_ridge_min_curvature: 0  # grey/px^2, min second derivative across a thin line whose centre chain is added as a wire candidate (wires too faint for the edge threshold; 0 = off)
+  wire_ridge_min_anisotropy: 3  # min ratio of the Hessian's eigenvalues at a thin-line centre point (line, not blob)
+  wire_ridge_min_length_px: 80  # px, min arc length of a thin-line centre chain added as a wire candidate
 tracking:
   max_points: 1200  # points used by tracking at the finest level (budget, best-constrained first)
   coarse_max_points: 500  # points used by tracking at the coarse pyramid levels

@@ -1182,6 +1182,93 @@ void EdgeDetector::labelWires(EdgeMap& out) {
   }
 }
 
+// Thin-line centre chains (ridge_lines.h) as wire candidates, inserted after the kept
+// chains (the filtered points move behind them). A chain mostly lying on candidate edges
+// (within 2 px across the line: the edges of a wire strong enough for the threshold) is
+// already represented and skipped; a centre point on a pixel that holds an edge point is
+// left out (the index holds one point per pixel). The threshold controller does not see
+// these points: the edge map for tracking keeps its density.
+void EdgeDetector::addRidgeChains(EdgeMap& out) {
+  RidgeParams rp;
+  rp.min_curvature = static_cast<float>(params_.wire_ridge_min_curvature);
+  rp.min_anisotropy = static_cast<float>(params_.wire_ridge_min_anisotropy);
+  rp.link_max_angle_deg = static_cast<float>(params_.link_max_angle_deg);
+  rp.min_length_px = static_cast<float>(params_.wire_ridge_min_length_px);
+  rp.max_curvature = static_cast<float>(params_.wire_max_curvature);
+  ridge_.detect(g0_, static_cast<float>(edges_internal::kBlurScale), rp);
+  if (ridge_.chains().empty()) return;
+  const int kept = stats_.kept_points;
+  tail_.assign(out.points.begin() + kept, out.points.end());
+  out.points.resize(kept);
+  const int w = out.width, h = out.height;
+  // Nominal edge gradient of a 1-px line per unit of its second derivative (sigma0 = 1 px, no
+  // other blur: the DoG zero crossings' gradient 0.23 c over the centre curvature 0.40 c).
+  // Centre points are matched only with centre points, so only its consistency matters.
+  constexpr float kGradPerCurv = 0.58f;
+  const std::vector<RidgePoint>& rpts = ridge_.points();
+  for (const RidgeChain& rc : ridge_.chains()) {
+    int covered = 0;
+    for (int k = 0; k < rc.num_points; ++k) {
+      const RidgePoint& q = rpts[rc.first + k];
+      for (int o = -2; o <= 2; ++o) {
+        const int id = out.at(static_cast<int>(std::lround(q.pos_px.x() + o * q.normal.x())),
+                              static_cast<int>(std::lround(q.pos_px.y() + o * q.normal.y())));
+        if (id >= 0 && id < kept && out.points[id].label == kLabelWireCandidate) {
+          ++covered;
+          break;
+        }
+      }
+    }
+    if (2 * covered >= rc.num_points) continue;
+    EdgeChain ch;
+    ch.id = static_cast<int>(out.chains.size());
+    ch.first = static_cast<int>(out.points.size());
+    float len = 0.f;
+    for (int k = 0; k < rc.num_points; ++k) {
+      const RidgePoint& q = rpts[rc.first + k];
+      const int x = static_cast<int>(std::lround(q.pos_px.x()));
+      const int y = static_cast<int>(std::lround(q.pos_px.y()));
+      if (x < 0 || y < 0 || x >= w || y >= h) continue;
+      int& slot = out.index[static_cast<size_t>(y) * w + x];
+      if (slot >= 0) continue;
+      const int id = static_cast<int>(out.points.size());
+      slot = id;
+      EdgePoint p;
+      p.pos_px = q.pos_px;
+      p.pos_undist_px = q.pos_px;
+      p.grad_norm = kGradPerCurv * q.strength;
+      p.grad = q.normal * p.grad_norm;
+      p.chain = ch.id;
+      p.label = kLabelWireCandidate;
+      p.centre_line = true;
+      if (id > ch.first) {
+        p.prev = id - 1;
+        out.points[id - 1].next = id;
+        len += (p.pos_px - out.points[id - 1].pos_px).norm();
+      }
+      out.points.push_back(p);
+    }
+    ch.num_points = static_cast<int>(out.points.size()) - ch.first;
+    if (ch.num_points < 3 || len < 0.5f * rc.length_px) {  // mostly on edge pixels: drop
+      for (int id = ch.first; id < static_cast<int>(out.points.size()); ++id) {
+        const EdgePoint& p = out.points[id];
+        out.index[static_cast<size_t>(std::lround(p.pos_px.y())) * w + std::lround(p.pos_px.x())] =
+            -1;
+      }
+      out.points.resize(ch.first);
+      continue;
+    }
+    ch.length_px = len;
+    ch.wire_candidate = true;
+    out.chains.push_back(ch);
+    ++stats_.ridge_chains;
+    stats_.ridge_points += ch.num_points;
+    ++stats_.wire_candidate_chains;
+    stats_.wire_candidate_points += ch.num_points;
+  }
+  out.points.insert(out.points.end(), tail_.begin(), tail_.end());
+}
+
 void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   Stopwatch total;
   if (!gray.empty() && gray.type() != CV_8UC1)
@@ -1222,6 +1309,12 @@ void EdgeDetector::detect(const cv::Mat& gray, EdgeMap& out) {
   sw.restart();
   labelWires(out);
   stats_.label_ms = sw.ms();
+
+  if (params_.wire_ridge_min_curvature > 0.0) {
+    sw.restart();
+    addRidgeChains(out);
+    stats_.ridge_ms = sw.ms();
+  }
   stats_.total_ms = total.ms();
 }
 

@@ -110,7 +110,7 @@ bool Bootstrap::solve(const CameraModel& cam, BootstrapResult* res) {
   std::vector<Pt> all;
   for (int i = 0; i < kf_.numPoints(); ++i) {
     const EdgePoint& e = kf_.edges.points[i];
-    if (e.filtered || !(e.grad_norm > 0.f)) continue;
+    if (e.filtered || e.centre_line || !(e.grad_norm > 0.f)) continue;
     Pt p;
     p.id = i;
     const Eigen::Vector2d xn = cam.pixelToNormalized(e.pos_undist_px.cast<double>());

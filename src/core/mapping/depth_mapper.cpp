@@ -123,8 +123,10 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
   std::vector<EdgePoint>& pts = cur->edges.points;
   const float ratio = static_cast<float>(params_.max_grad_ratio);
   const float cmatch = static_cast<float>(cos_match_);
-  auto compatible = [&](const Eigen::Vector2f& n_new, float g_new, int j) {
-    if (prev.normal[j].dot(n_new) < cmatch) return false;
+  // A thin line's centre point (edges/ridge_lines.h) matches only its kind: its "gradient" is
+  // the line normal, not comparable with a DoG edge's.
+  auto compatible = [&](const Eigen::Vector2f& n_new, float g_new, bool centre, int j) {
+    if (old_pts[j].centre_line != centre || prev.normal[j].dot(n_new) < cmatch) return false;
     const float g = old_pts[j].grad_norm;
     return !(g > ratio * g_new || g_new > ratio * g);
   };
@@ -244,7 +246,7 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
         const float y = p.pos_undist_px.y() + sgn * a * n.y() + 0.5f;
         if (!(x >= 0.f && y >= 0.f && x < W && y < H)) continue;
         const int j = warp_grid_[static_cast<int>(y) * W + static_cast<int>(x)];
-        if (j >= 0 && compatible(n, gn, j)) {
+        if (j >= 0 && compatible(n, gn, p.centre_line, j)) {
           jw = j;
           break;
         }
@@ -291,7 +293,7 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
         const int id = prev.index.at(0, static_cast<float>(q.x()), static_cast<float>(q.y()));
         if (id < 0 || id == last) continue;
         last = id;
-        if (std::isfinite(prop_rho_[id]) && compatible(n, gn, id)) j = id;
+        if (std::isfinite(prop_rho_[id]) && compatible(n, gn, p.centre_line, id)) j = id;
       }
       if (j >= 0) break;
     }
@@ -342,7 +344,7 @@ void DepthMapper::update(const VoFrame& prev, const Eigen::Isometry3d& T_cur_pre
             const double sig_obs = sl / std::abs(cosa) / jn;
             if (vote) {
               obs_.push_back({static_cast<int>(i), Obs::kObserved, j, rho_obs, sig_obs, matches});
-              if (rho_obs > 0.0 && rho_pr > 0.0 &&
+              if (rho_obs > 0.0 && rho_pr > 0.0 && !p.centre_line &&
                   sig_pr < params_.scale_consistency_max_rel_sigma * rho_pr) {
                 const double rel2 = (sig_pr * sig_pr + sig_obs * sig_obs) / (rho_pr * rho_pr);
                 votes_.emplace_back(std::log(rho_obs / rho_pr), 1.0 / rel2);

@@ -53,7 +53,8 @@ struct Pipeline::Impl {
     ground_pts.clear();
     ground_w.clear();
     for (const EdgePoint& p : edges.points) {
-      if (p.filtered || !(p.inv_depth > 0.f) || !(p.inv_depth_sigma > 0.f) || p.matches < 2)
+      if (p.filtered || p.centre_line || !(p.inv_depth > 0.f) || !(p.inv_depth_sigma > 0.f) ||
+          p.matches < 2)
         continue;
       if (p.inv_depth_sigma > 0.3f * p.inv_depth) continue;
       const Eigen::Vector2d xn = cam.pixelToNormalized(p.pos_undist_px.cast<double>());

@@ -46,8 +46,10 @@ void Tracker::select(const VoFrame& prev) {
   // Candidates: kept points with a usable inverse depth.
   keys_.clear();
   for (const EdgePoint& p : pts) {
-    if (p.filtered || !std::isfinite(p.inv_depth) || !std::isfinite(p.inv_depth_sigma) ||
-        p.inv_depth_sigma <= 0.f || p.inv_depth < 0.f)
+    // Thin-line centre points serve the wire stage only: the tracked motion stays that of the
+    // DoG edge map (their density and weights are what the tracker is tuned for).
+    if (p.filtered || p.centre_line || !std::isfinite(p.inv_depth) ||
+        !std::isfinite(p.inv_depth_sigma) || p.inv_depth_sigma <= 0.f || p.inv_depth < 0.f)
       continue;
     keys_.push_back(p.inv_depth_sigma);
   }
@@ -67,8 +69,9 @@ void Tracker::select(const VoFrame& prev) {
 
   scratch_.clear();
   for (const EdgePoint& p : pts) {
-    if (p.filtered || !std::isfinite(p.inv_depth) || !std::isfinite(p.inv_depth_sigma) ||
-        p.inv_depth_sigma <= 0.f || p.inv_depth < 0.f || p.inv_depth_sigma > sigma_max)
+    if (p.filtered || p.centre_line || !std::isfinite(p.inv_depth) ||
+        !std::isfinite(p.inv_depth_sigma) || p.inv_depth_sigma <= 0.f || p.inv_depth < 0.f ||
+        p.inv_depth_sigma > sigma_max)
       continue;
     const float gn = p.grad_norm;
     if (!(gn > 0.f)) continue;

@@ -371,8 +371,9 @@ struct WireStage::Impl {
       const Eigen::Vector3d r = rayOf(e);
       const double rn = r.norm();
       f->rays.dirs_odom.push_back(R * (r / rn));
-      // Ray change per pixel along the unit gradient (ridge offset model of the triangulation).
-      const float gn = e.grad.norm();
+      // Ray change per pixel along the unit gradient (ridge offset model of the triangulation);
+      // none for a thin line's centre point, which lies on the centre line itself.
+      const float gn = e.centre_line ? 0.f : e.grad.norm();
       const Eigen::Vector3d g =
           gn > 0.f ? Eigen::Vector3d(e.grad.x() / (gn * cam->fx), e.grad.y() / (gn * cam->fy), 0.0)
                    : Eigen::Vector3d::Zero();
@@ -1283,18 +1284,22 @@ struct WireStage::Impl {
       bool act = false;
       for (const auto& al : out->alerts) act |= al.id == t.id;
       int chain0 = t.frame_points.empty() ? -1 : edges->points[t.frame_points[0]].chain;
-      // ... the last two fields: image distance (px) of the projected contact point to the
-      // track's observed edges (-1: no hazard), and planeSin (-1: no walking direction).
+      int centre = 0;  // this frame's points of the track that are thin-line centres
+      for (int id : t.frame_points) centre += edges->points[id].centre_line;
+      // ... the last fields: image distance (px) of the projected contact point to the
+      // track's observed edges (-1: no hazard), planeSin (-1: no walking direction), and the
+      // fraction of this frame's points that are thin-line centres (-1: none observed).
       std::fprintf(dump,
                    "T %u %d %d %d %d %.2f %.3f %.2f %d %.2f %.2f %d %.2f %d %.3f %.3f %.3f %.3f "
-                   "%.3f %.3f %.3f %.3f %.3f %d %d %d %.3f %.3f %.1f %.4f\n",
+                   "%.3f %.3f %.3f %.3f %.3f %d %d %d %.3f %.3f %.1f %.4f %.2f\n",
                    t.id, t.confirmed ? 1 : 0, t.observed_now ? 1 : 0, t.recentHits(5),
                    t.triangulated ? 1 : 0, t.isolationScore(), t.curve.length(), t.range_m,
                    t.geo.hazard ? 1 : 0, t.geo.distance_m, t.geo.height_m, t.geo.level, t.rel_sigma,
                    act ? 1 : 0, mid.x(), mid.y(), mid.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(),
                    chain0, t.alert.recentHits(5), t.alert_block, confidence(t), t.epipolar_sin,
                    t.geo.hazard ? std::min(999.0, contactGapPx(t)) : -1.0,
-                   have_walk ? planeSin(t) : -1.0);
+                   have_walk ? planeSin(t) : -1.0,
+                   t.frame_points.empty() ? -1.0 : double(centre) / t.frame_points.size());
     }
   }
 

@@ -187,6 +187,32 @@ TEST(DepthMapper, NoParallaxKeepsPriorAndCountsMatches) {
   EXPECT_EQ(with_match, st.matched);
 }
 
+// A thin line's centre points (edges/ridge_lines.h) and DoG edge points are different
+// features: the epipolar search matches each only with its own kind.
+TEST(DepthMapper, CentrePointsMatchOnlyTheirKind) {
+  Sequence s;
+  s.scene = randomScene(9, 150, s.cam);
+  s.frames.resize(2);
+  Eigen::Isometry3d T1 = Eigen::Isometry3d::Identity();
+  T1.translation() = Eigen::Vector3d(0.02, 0.0, 0.05);
+  MappingParams mp;
+  mp.regularize = false;
+  for (const int kinds : {0, 1, 2}) {  // 0 edges, 1 centres in the new frame only, 2 both
+    renderEdges(s.scene, s.cam, Eigen::Isometry3d::Identity(), 0.f, &s.frames[0], 1);
+    renderEdges(s.scene, s.cam, T1, 0.f, &s.frames[1], 1);
+    for (EdgePoint& p : s.frames[1].edges.points) p.centre_line = kinds >= 1;
+    for (EdgePoint& p : s.frames[0].edges.points) p.centre_line = kinds == 2;
+    DepthMapper mapper(mp);
+    mapper.initialize(0.3, &s.frames[0]);
+    MappingStats st;
+    mapper.update(s.frames[0], T1, s.cam, &s.frames[1], &st);
+    if (kinds == 1)
+      EXPECT_EQ(st.matched, 0);
+    else
+      EXPECT_GT(st.matched, st.points * 7 / 10) << "kinds " << kinds;
+  }
+}
+
 // A straight chain whose true inverse depth steps from 0.5 to 0.2 in the middle (an edge
 // in front of another one), with noisy converged estimates.
 VoFrame steppedChain(std::vector<float>* truth, double noise) {

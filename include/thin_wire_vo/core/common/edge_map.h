@@ -23,6 +23,9 @@ struct EdgePoint {
   int chain = -1;                  // chain id, -1 if unlinked / filtered
   uint8_t label = kLabelEdge;
   bool filtered = false;  // removed by the small-component filter (kept for debug)
+  // A thin line's centre point (ridge detector, edges/ridge_lines.h), not a DoG edge: grad is
+  // the line's normal (sign: y >= 0) scaled to the edge gradient of a line of that contrast.
+  bool centre_line = false;
 
   // Filled by the mapping stage.
   float inv_depth = std::numeric_limits<float>::quiet_NaN();        // 1/m (or 1/visual unit)

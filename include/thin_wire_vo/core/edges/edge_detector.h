@@ -20,6 +20,7 @@
 
 #include "thin_wire_vo/core/common/edge_map.h"
 #include "thin_wire_vo/core/edges/fixed_blur.h"
+#include "thin_wire_vo/core/edges/ridge_lines.h"
 
 namespace twv {
 
@@ -54,6 +55,19 @@ struct EdgeParams {
   double wire_join_gap_px = 12.0;
   double wire_join_max_angle_deg = 20.0;
   double wire_join_max_offset_px = 2.0;
+  // Thin-line centres (edges/ridge_lines.h) whose second derivative across the line is at
+  // least this (grey/px^2; 0.25-0.4 x the line's contrast) and that link into chains at least
+  // wire_ridge_min_length_px long and within wire_max_curvature are added as wire candidates,
+  // where no candidate edge already lies on them: wires too faint for the edge threshold.
+  // Only the wire stage uses them (tracking, the scale vote and the ground plane do not).
+  // 0 = off, the default. With 3.0 and 80 px (session 14), suite seeds 1-6: wires alerted
+  // 39 -> 42 of 48, >= 2 s ahead 28 -> 30, false-alert events 32 -> 50, median distance bias
+  // -1 -> -9 %; held out 7-10: alerted 25 -> 27 of 32, >= 2 s 14 -> 16, false alerts
+  // 18 -> 26, distance error 12.7 -> 9.5 %. More recall for more false alarms: not yet a
+  // default. Cost 2-3 ms per 752x480 frame.
+  double wire_ridge_min_curvature = 0.0;
+  double wire_ridge_min_anisotropy = 3.0;  // min |lambda1 / lambda2| of the Hessian (a line)
+  double wire_ridge_min_length_px = 80.0;  // px, min arc length of a thin-line centre chain
 
   template <class V>
   void visit(V& v) {
@@ -92,6 +106,13 @@ struct EdgeParams {
       "deg, max direction change between joined chains (and of the gap against them)");
     v("wire_join_max_offset_px", wire_join_max_offset_px,
       "px, max offset of the next chain's end from the line of the previous chain's end");
+    v("wire_ridge_min_curvature", wire_ridge_min_curvature,
+      "grey/px^2, min second derivative across a thin line whose centre chain is added as a wire "
+      "candidate (wires too faint for the edge threshold; 0 = off)");
+    v("wire_ridge_min_anisotropy", wire_ridge_min_anisotropy,
+      "min ratio of the Hessian's eigenvalues at a thin-line centre point (line, not blob)");
+    v("wire_ridge_min_length_px", wire_ridge_min_length_px,
+      "px, min arc length of a thin-line centre chain added as a wire candidate");
   }
 };
 
@@ -105,9 +126,11 @@ struct EdgeStats {
   int chains = 0;
   int wire_candidate_chains = 0;
   int wire_candidate_points = 0;
+  int ridge_chains = 0;         // thin-line centre chains added as wire candidates (included above)
+  int ridge_points = 0;         // their points (kept points, not counted in kept_points)
   double threshold = 0.0;       // grey/px, threshold used on this frame
   double next_threshold = 0.0;  // grey/px, threshold chosen for the next frame
-  double dog_ms = 0, detect_ms = 0, link_ms = 0, label_ms = 0, total_ms = 0;  // ms
+  double dog_ms = 0, detect_ms = 0, link_ms = 0, label_ms = 0, ridge_ms = 0, total_ms = 0;  // ms
 };
 
 class EdgeDetector {
@@ -146,6 +169,7 @@ class EdgeDetector {
   void labelWires(EdgeMap& out);
   void joinWireChains(const EdgeMap& out);  // fills join_root_
   bool hasRidgePartner(const EdgeMap& m, int i, float cos_max, float max_width) const;
+  void addRidgeChains(EdgeMap& out);
 
   EdgeParams params_;
   EdgeStats stats_;
@@ -194,6 +218,8 @@ class EdgeDetector {
   std::vector<int> chain_of_;     // per raw point: visited by the chain walk
   std::vector<int> new_id_;       // raw id -> output id
   std::vector<uint32_t> hist_;    // gradient-norm histogram of candidates (log bins)
+  RidgeLineDetector ridge_;
+  std::vector<EdgePoint> tail_;  // filtered points, moved behind the added ridge chains
 };
 
 }  // namespace twv

@@ -58,8 +58,10 @@ class EdgeIndex {
           slot = i;
           bits_[l][c >> 6] |= 1ull << (c & 63);
           touched_[l].push_back(c);
-        } else if (points[slot].grad_norm < p.grad_norm) {
-          slot = i;
+        } else if (points[slot].centre_line != p.centre_line
+                       ? points[slot].centre_line
+                       : points[slot].grad_norm < p.grad_norm) {
+          slot = i;  // the strongest, and a DoG edge point before a thin line's centre
         }
       }
     }
@@ -148,6 +150,7 @@ inline int searchAlongNormal(const VoFrame& f, int level, float x, float y,
       const int id = f.index.at(level, x + d * n.x(), y + d * n.y());
       if (id < 0 || id == last) continue;
       last = id;
+      if (f.edges.points[id].centre_line) continue;  // for the wire stage only
       if (f.normal[id].dot(n) < cos_min) continue;
       const float gn = f.edges.points[id].grad_norm;
       if (gn > ratio * grad_norm || grad_norm > ratio * gn) continue;
