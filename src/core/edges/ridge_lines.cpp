@@ -21,9 +21,8 @@ void RidgeLineDetector::detect(const cv::Mat& g0, float scale, const RidgeParams
   const float k = std::max(P.min_anisotropy, 1.f);
   // |trace| = |l1 + l2| >= |l1| (1 - 1/k) >= thr (1 - 1/k): an exact prefilter, in int units.
   const int pre = static_cast<int>(std::floor(thr * (1.f - 1.f / k)));
-  // A centre on a pixel border would, with noise, be claimed by neither pixel and break the
-  // line: each pixel claims a little more than its half (a centre claimed twice is linked
-  // as two close points of one chain).
+  // Each pixel claims the centres within half a pixel. (Claiming more, 0.6 px, to bridge the
+  // noisy pixel borders of a faint line, made step edges give chains: not done.)
   constexpr float kHalf = 0.5f;
   for (int y = b; y < h - b; ++y) {
     const int16_t* gm = g0.ptr<int16_t>(y - 1);
