@@ -288,7 +288,11 @@ TEST(WireStage, TrackIdSurvivesMissedFramesAndSway) {
     }
     return s;
   };
-  const auto log = walk(45, scene_at);
+  // The wire is 4.3 s ahead at the start: the time-to-contact start limit (tested on its
+  // own below) is set above that, so the alert's start shows the evidence logic alone.
+  WireParams p;
+  p.max_alert_start_ttc_s = 5.0;
+  const auto log = walk(45, scene_at, WalkOptions(), p);
   std::set<uint32_t> ids;
   int first_alert = -1;
   for (size_t k = 0; k < log.size(); ++k) {
@@ -855,6 +859,9 @@ TEST(WireStage, TriangulatedWireIsToldNearWhenUntriangulatedAlertsAreWithheld) {
 TEST(WireStage, UntriangulatedAlertsAreWithheldOnlyNear) {
   WireParams depth_only;
   depth_only.triangulate = false;
+  // Crossings from 7 m (5 s at 1.4 m/s) are told: the time-to-contact start limit is tested
+  // on its own below.
+  depth_only.max_alert_start_ttc_s = 5.0;
   WireParams withheld = depth_only;
   withheld.untriangulated_alert_min_distance_m = 6.0;
   const int frames = 150;  // 7 m of walking, from 9 m to 2 m before the wire

@@ -96,8 +96,11 @@ struct WireParams {
   double max_alert_rel_sigma = 0.5;
   // s, while walking no alert starts farther ahead in time (0 = off). Suite seeds 1-6 (48
   // walks), off / 6 / 5 / 4 s: false-alert events 51 / 42 / 38 / 31, hazard wires alerted
-  // >= 2 s ahead 27 / 26 / 26 / 25 of 48, at all 39 of 48 throughout.
-  double max_alert_start_ttc_s = 5.0;
+  // >= 2 s ahead 27 / 26 / 26 / 25 of 48, at all 39 of 48 throughout (session 10). Session
+  // 14, 5 / 4 / 3.5 s: events 32 / 25 / 24, >= 2 s 28 / 27 / 27; held out (seeds 7-10, 32
+  // walks) 5 / 4 s: events 18 / 16, >= 2 s 14 / 15, alerted 25 / 26. 4 s at walking speed
+  // is 5 m, twice the 2 s the user needs.
+  double max_alert_start_ttc_s = 4.0;
   // An alert starts only for a contact point (the crossing it tells) inside the current
   // image: a crossing the camera does not see is not measured (an oblique or extrapolated
   // fit can put it at the user's feet while the wire is seen metres ahead).
@@ -113,7 +116,7 @@ struct WireParams {
   // seeds 1-6) but lost wires: 20 -> 18 alerted >= 2 s ahead, and one wire alerted 4.5 s
   // ahead whose triangulation never passed was not told at all.
   double untriangulated_alert_min_distance_m = 0.0;
-  double passed_margin_m = 0.1;       // m, a crossing this far behind the camera is passed
+  double passed_margin_m = 0.1;  // m, a crossing this far behind the camera is passed
   // m, no new alert for a wire closer than this (0.3 until session 13). Nearer than about
   // 1 m the user, at walking speed, has under a reaction time (~0.7 s) left; a wire first
   // seen that near is mostly not a wire: a passed one seen again overhead, or a line at the
@@ -121,10 +124,10 @@ struct WireParams {
   // Suite seeds 1-6 (48 walks) at 0.3 / 1.0 m: false-alert events 37 / 32, hazard wires
   // alerted 39 / 39, >= 2 s ahead 28 / 28; held out (seeds 7-10) unchanged (18 events).
   double min_start_distance_m = 1.0;
-  int alert_start_hits = 3;           // hazardous observations in the last alert_window frames
-  int alert_window = 5;               // frames
-  double alert_hold_s = 0.4;          // s, an alert outlives a loss of hazard geometry this long
-  double contact_hold_s = 0.1;        // s, an alert at 0 m (at the wire) ends after this
+  int alert_start_hits = 3;     // hazardous observations in the last alert_window frames
+  int alert_window = 5;         // frames
+  double alert_hold_s = 0.4;    // s, an alert outlives a loss of hazard geometry this long
+  double contact_hold_s = 0.1;  // s, an alert at 0 m (at the wire) ends after this
   // s, an alert whose wire is in the field of view but not observed ends after this (0 =
   // never; the track's own timeout then ends it). Near contact a wire leaves the view and
   // the alert holds to contact; a wire still in view and not seen is no longer measured.
