@@ -43,16 +43,16 @@ Tracker::Tracker(const TrackingParams& params) : params_(params) {
 
 void Tracker::select(const VoFrame& prev) {
   const std::vector<EdgePoint>& pts = prev.edges.points;
-  // Candidates: kept points with a usable inverse depth.
+  // Candidates: kept points with a usable inverse depth. Thin-line centre points serve the
+  // wire stage only: the tracked motion stays that of the DoG edge map (their density and
+  // weights are what the tracker is tuned for).
+  auto candidate = [](const EdgePoint& p) {
+    return !p.filtered && !p.centre_line && std::isfinite(p.inv_depth) &&
+           std::isfinite(p.inv_depth_sigma) && p.inv_depth_sigma > 0.f && p.inv_depth >= 0.f;
+  };
   keys_.clear();
-  for (const EdgePoint& p : pts) {
-    // Thin-line centre points serve the wire stage only: the tracked motion stays that of the
-    // DoG edge map (their density and weights are what the tracker is tuned for).
-    if (p.filtered || p.centre_line || !std::isfinite(p.inv_depth) ||
-        !std::isfinite(p.inv_depth_sigma) || p.inv_depth_sigma <= 0.f || p.inv_depth < 0.f)
-      continue;
-    keys_.push_back(p.inv_depth_sigma);
-  }
+  for (const EdgePoint& p : pts)
+    if (candidate(p)) keys_.push_back(p.inv_depth_sigma);
   sel_.clear();
   coarse_count_ = 0;
   if (keys_.empty()) return;
@@ -69,10 +69,7 @@ void Tracker::select(const VoFrame& prev) {
 
   scratch_.clear();
   for (const EdgePoint& p : pts) {
-    if (p.filtered || p.centre_line || !std::isfinite(p.inv_depth) ||
-        !std::isfinite(p.inv_depth_sigma) || p.inv_depth_sigma <= 0.f || p.inv_depth < 0.f ||
-        p.inv_depth_sigma > sigma_max)
-      continue;
+    if (!candidate(p) || p.inv_depth_sigma > sigma_max) continue;
     const float gn = p.grad_norm;
     if (!(gn > 0.f)) continue;
     Sel s;

@@ -60,8 +60,9 @@ struct EdgeParams {
   // wire_ridge_min_length_px long and within wire_max_curvature are added as wire candidates,
   // where no candidate edge already lies on them: wires too faint for the edge threshold.
   // Only the wire stage uses them (tracking, the scale vote and the ground plane do not).
-  // 0 = off, the default. With 3.0 and 80 px (session 14), suite seeds 1-6: wires alerted
-  // 39 -> 42 of 48, >= 2 s ahead 28 -> 30, false-alert events 32 -> 50, median distance bias
+  // 0 = off, the default. With 3.0 and 80 px (session 14, with the then 5 s limit of
+  // wires/max_alert_start_ttc_s), suite seeds 1-6: wires alerted 39 -> 42 of 48, >= 2 s
+  // ahead 28 -> 30, false-alert events 32 -> 50, median distance bias
   // -1 -> -9 %; held out 7-10: alerted 25 -> 27 of 32, >= 2 s 14 -> 16, false alerts
   // 18 -> 26, distance error 12.7 -> 9.5 %. More recall for more false alarms: not yet a
   // default. Cost 2-3 ms per 752x480 frame.

@@ -51,7 +51,6 @@ class RidgeLineDetector {
 
   const std::vector<RidgePoint>& points() const { return chain_points_; }
   const std::vector<RidgeChain>& chains() const { return chains_; }
-  int linePoints() const { return static_cast<int>(pts_.size()); }  // before linking
 
  private:
   std::vector<RidgePoint> pts_;       // all line points, raster order
